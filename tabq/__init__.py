@@ -1,0 +1,79 @@
+"""tabq: tabular Q-learning, done right.
+
+The package behind the tutorial series: one module per concept, re-exported here.
+"""
+
+from tabq.evaluation import (
+    EVALUATION_SEED,
+    TEST_SEED,
+    BlogTest,
+    EpisodeTest,
+    ExactTest,
+    greedy_episode,
+    greedy_returns,
+    keep_best,
+    success_rate,
+)
+from tabq.learner import (
+    QLearningConfig,
+    TrainResult,
+    check_discrete_env,
+    q_learning,
+    td_target,
+    td_update,
+)
+from tabq.planning import (
+    TabularModel,
+    greedy_policy,
+    greedy_return,
+    optimal_return,
+    policy_values,
+    tabular_model,
+    value_iteration,
+)
+from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
+from tabq.presets import PRESETS, EnvConfig, Preset, TestConfig, get_preset, train_preset
+from tabq.recording import record_frames, record_gif, write_gif
+from tabq.runs import Run, load_run, save_run
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "EVALUATION_SEED",
+    "PRESETS",
+    "TEST_SEED",
+    "BlogTest",
+    "EnvConfig",
+    "EpisodeTest",
+    "ExactTest",
+    "ExponentialDecay",
+    "Preset",
+    "QLearningConfig",
+    "Run",
+    "TabularModel",
+    "TestConfig",
+    "TrainResult",
+    "check_discrete_env",
+    "epsilon_greedy_action",
+    "get_preset",
+    "greedy_action",
+    "greedy_episode",
+    "greedy_policy",
+    "greedy_return",
+    "greedy_returns",
+    "keep_best",
+    "load_run",
+    "optimal_return",
+    "policy_values",
+    "q_learning",
+    "record_frames",
+    "record_gif",
+    "save_run",
+    "write_gif",
+    "success_rate",
+    "tabular_model",
+    "td_target",
+    "td_update",
+    "train_preset",
+    "value_iteration",
+]

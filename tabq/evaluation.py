@@ -1,0 +1,187 @@
+"""Greedy evaluation on fresh seeds, the periodic tests, and best-checkpoint keeping.
+
+The blog tests its agent every 5,000 steps by running the greedy policy for 1,000 steps and
+keeps the best-scoring Q-table, because Q-learning can "forget" a good policy late in
+training. Picking the best of many noisy tests is optimistic: the kept Q-table's test score
+overstates what it does on fresh episodes. The tests here make that choice explicit:
+
+- :class:`BlogTest`: the blog's protocol, done right (it counts only finished episodes);
+- :class:`EpisodeTest`: the mean greedy return over a fixed number of whole episodes;
+- :class:`ExactTest`: the exact expected return from the env's transition table (no noise).
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from tabq.planning import greedy_return, tabular_model
+from tabq.policy import greedy_action
+
+__all__ = [
+    "EVALUATION_SEED",
+    "TEST_SEED",
+    "BlogTest",
+    "EpisodeTest",
+    "ExactTest",
+    "greedy_episode",
+    "greedy_returns",
+    "keep_best",
+    "success_rate",
+]
+
+EVALUATION_SEED = 1_000_003
+"""The default first seed of held-out evaluations: far from the small training seeds."""
+TEST_SEED = 2_000_003
+"""Periodic tests during training of seed ``s`` use ``TEST_SEED + s``: apart from both."""
+
+
+def greedy_returns(
+    env: gym.Env, q_table: np.ndarray, n_episodes: int, seed: int = EVALUATION_SEED
+) -> np.ndarray:
+    """Undiscounted returns of ``n_episodes`` greedy episodes (random tie-breaking).
+
+    ``env.reset(seed=seed)`` starts the first episode, the others continue its random
+    stream; ties are broken by a generator seeded with ``seed`` too.
+
+    >>> env = gym.make("FrozenLake-v1", is_slippery=False)
+    >>> greedy_returns(env, np.zeros((16, 4)), n_episodes=3).shape
+    (3,)
+
+    Raises:
+        ValueError: if ``n_episodes < 1`` or the Q-table does not fit the env.
+    """
+    if isinstance(n_episodes, bool) or not isinstance(n_episodes, (int, np.integer)):
+        raise TypeError(f"n_episodes must be an integer, got {n_episodes!r}")
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+    expected_shape = (env.observation_space.n, env.action_space.n)
+    if q_table.shape != expected_shape:
+        raise ValueError(f"Q-table shape {q_table.shape} does not match the env's {expected_shape}")
+    rng = np.random.default_rng(seed)
+    returns = np.zeros(n_episodes)
+    obs, _ = env.reset(seed=seed)
+    for episode in range(n_episodes):
+        if episode > 0:
+            obs, _ = env.reset()
+        returns[episode] = greedy_episode(env, q_table, obs, rng)
+    return returns
+
+
+def greedy_episode(
+    env: gym.Env,
+    q_table: np.ndarray,
+    obs: int,
+    rng: np.random.Generator,
+    frames: list[np.ndarray] | None = None,
+) -> float:
+    """Play one greedy episode from ``obs`` (the env just reset) and return its return.
+
+    If ``frames`` is a list, ``env.render()`` is appended to it before the first step and
+    after every step (the env must have been made with ``render_mode="rgb_array"``).
+    """
+    if frames is not None:
+        frames.append(env.render())
+    episode_return, done = 0.0, False
+    while not done:
+        action = int(greedy_action(q_table[obs], rng))
+        obs, reward, terminated, truncated, _ = env.step(action)
+        episode_return += reward
+        done = terminated or truncated
+        if frames is not None:
+            frames.append(env.render())
+    return episode_return
+
+
+def success_rate(returns: np.ndarray, success_return: float) -> float:
+    """The fraction of episodes whose return reached ``success_return`` (1.0 on FrozenLake)."""
+    return float(np.mean(np.asarray(returns) >= success_return))
+
+
+def keep_best(best_q_table: np.ndarray, best_score, q_table: np.ndarray, score):
+    """Copy ``q_table`` into ``best_q_table`` where ``score`` beats ``best_score``.
+
+    Works for one run (tables of shape (n_states, n_actions), scalar scores) and for many
+    at once (tables (n_runs, n_states, n_actions), scores (n_runs,)). A NaN score (a test
+    that saw no finished episode) never wins.
+
+    Returns:
+        The new best score(s): ``max(best_score, score)``, NaN ignored.
+    """
+    improved = np.asarray(score > best_score)
+    np.copyto(best_q_table, q_table, where=improved[..., None, None])
+    return np.where(improved, score, best_score)
+
+
+class BlogTest:
+    """The blog's periodic test, done right: the greedy policy for ``n_steps`` steps.
+
+    The score is the mean return of the episodes that *finished* within those steps. The
+    blog's version divided by the number of episodes (zero if none finished) and added the
+    unfinished episode's partial return. Here an unfinished episode is dropped, and a test
+    with no finished episode scores NaN (it never becomes the best checkpoint).
+
+    Its env is its own: it continues from where the previous test left off, as the blog's
+    did, and is seeded once, at the first test.
+
+    Args:
+        env: a separate instance of the training env (never the one being trained on).
+        n_steps: greedy steps per test (the blog: 1,000).
+        seed: seeds the first reset and the tie-breaking generator.
+    """
+
+    def __init__(self, env: gym.Env, n_steps: int = 1_000, seed: int = EVALUATION_SEED):
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        self.env, self.n_steps, self.seed = env, n_steps, seed
+        self._rng = np.random.default_rng(seed)
+        self._obs = None
+
+    def __call__(self, q_table: np.ndarray) -> float:
+        if self._obs is None:
+            self._obs, _ = self.env.reset(seed=self.seed)
+        finished_returns, episode_return = [], 0.0
+        for _ in range(self.n_steps):
+            action = int(greedy_action(q_table[self._obs], self._rng))
+            self._obs, reward, terminated, truncated, _ = self.env.step(action)
+            episode_return += reward
+            if terminated or truncated:
+                finished_returns.append(episode_return)
+                episode_return = 0.0
+                self._obs, _ = self.env.reset()
+        # A new test starts a new episode: the unfinished one is not scored.
+        self._obs, _ = self.env.reset()
+        return float(np.mean(finished_returns)) if finished_returns else np.nan
+
+
+class EpisodeTest:
+    """Mean greedy return over ``n_episodes`` whole episodes (see :func:`greedy_returns`).
+
+    Each test continues its own env's random stream, so successive tests see fresh episodes.
+    """
+
+    def __init__(self, env: gym.Env, n_episodes: int = 100, seed: int = EVALUATION_SEED):
+        if n_episodes < 1:
+            raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+        self.env, self.n_episodes = env, n_episodes
+        self._seeds = np.random.SeedSequence(seed)
+
+    def __call__(self, q_table: np.ndarray) -> float:
+        (test_seed,) = self._seeds.spawn(1)
+        seed = int(test_seed.generate_state(1)[0])
+        return float(np.mean(greedy_returns(self.env, q_table, self.n_episodes, seed)))
+
+
+class ExactTest:
+    """The exact expected greedy return, by policy evaluation on the env's ``P``.
+
+    No sampling, so no selection bias: the best checkpoint is truly the best. Needs a
+    toy-text env (see :func:`tabq.planning.tabular_model`).
+    """
+
+    def __init__(self, env: gym.Env, gamma: float = 1.0):
+        self.model = tabular_model(env)
+        self.gamma = gamma
+
+    def __call__(self, q_table: np.ndarray) -> float:
+        return greedy_return(self.model, q_table, self.gamma)

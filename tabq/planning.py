@@ -1,0 +1,221 @@
+"""Exact planning on a toy-text env's transition table ``env.unwrapped.P``.
+
+Value iteration gives the true optimum; exact policy evaluation gives the exact expected
+return (for FrozenLake: the success probability) of a Q-table's greedy policy, both within
+the env's time limit. They are the ground truth that learned Q-tables are measured against.
+
+A toy-text ``P`` maps ``P[s][a]`` to a list of outcomes ``(probability, next_state, reward,
+terminated)``. :func:`tabular_model` turns it into two arrays::
+
+    expected_reward[s, a]   = sum over outcomes of  p * r
+    continue_prob[s, a, s'] = sum over outcomes that reach s' and do not terminate of  p
+
+so that one Bellman backup is ``Q = expected_reward + gamma * continue_prob @ V``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = [
+    "TabularModel",
+    "bellman_backup",
+    "greedy_policy",
+    "greedy_return",
+    "optimal_return",
+    "policy_values",
+    "tabular_model",
+    "time_limit",
+    "value_iteration",
+]
+
+PROBABILITY_TOLERANCE = 1e-9
+"""How far from 1 the outcome probabilities of one (state, action) may sum."""
+
+
+@dataclass(frozen=True)
+class TabularModel:
+    """A finite MDP as arrays (see the module docstring)."""
+
+    expected_reward: np.ndarray
+    """r(s, a), shape (n_states, n_actions)."""
+    continue_prob: np.ndarray
+    """probability of reaching s' without terminating, shape (n_states, n_actions, n_states)."""
+    initial_distribution: np.ndarray
+    """the distribution of the first state, shape (n_states,)."""
+    horizon: int | None
+    """the env's time limit in steps, or None for none."""
+
+    @property
+    def n_states(self) -> int:
+        return self.expected_reward.shape[0]
+
+    @property
+    def n_actions(self) -> int:
+        return self.expected_reward.shape[1]
+
+
+def time_limit(env: gym.Env) -> int | None:
+    """The ``max_episode_steps`` of the first ``TimeLimit`` wrapper around ``env``, if any."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.TimeLimit):
+            return int(env._max_episode_steps)
+        env = env.env
+    return None
+
+
+def tabular_model(env: gym.Env) -> TabularModel:
+    """Read an env's transition table ``env.unwrapped.P`` into a :class:`TabularModel`.
+
+    >>> model = tabular_model(gym.make("FrozenLake-v1"))
+    >>> model.continue_prob.shape, model.horizon
+    ((16, 4, 16), 100)
+
+    Raises:
+        ValueError: if the env has no ``P``, or some (state, action)'s outcome
+            probabilities do not sum to 1.
+    """
+    table = getattr(env.unwrapped, "P", None)
+    if not isinstance(table, dict):
+        raise ValueError(
+            "exact planning needs a toy-text env with a transition table env.unwrapped.P "
+            f"(FrozenLake, CliffWalking, Taxi), got {env.unwrapped} without one"
+        )
+    n_states, n_actions = int(env.observation_space.n), int(env.action_space.n)
+    expected_reward = np.zeros((n_states, n_actions))
+    continue_prob = np.zeros((n_states, n_actions, n_states))
+    for state in range(n_states):
+        for action in range(n_actions):
+            outcomes = table[state][action]
+            total = sum(probability for probability, *_ in outcomes)
+            if abs(total - 1.0) > PROBABILITY_TOLERANCE:
+                raise ValueError(
+                    f"transition probabilities of state {state}, action {action} sum to "
+                    f"{total}, not 1"
+                )
+            for probability, next_state, reward, terminated in outcomes:
+                expected_reward[state, action] += probability * reward
+                if not terminated:
+                    continue_prob[state, action, next_state] += probability
+    initial = getattr(env.unwrapped, "initial_state_distrib", None)
+    if initial is None:
+        raise ValueError(f"{env.unwrapped} has no initial_state_distrib to start planning from")
+    return TabularModel(
+        expected_reward=expected_reward,
+        continue_prob=continue_prob,
+        initial_distribution=np.asarray(initial, dtype=float),
+        horizon=time_limit(env),
+    )
+
+
+def bellman_backup(model: TabularModel, values: np.ndarray, gamma: float) -> np.ndarray:
+    """One backup: ``Q(s, a) = r(s, a) + gamma * sum_s' continue_prob(s, a, s') V(s')``."""
+    return model.expected_reward + gamma * model.continue_prob @ values
+
+
+def value_iteration(
+    model: TabularModel,
+    gamma: float,
+    horizon: int | None = None,
+    tolerance: float = 1e-12,
+    max_iterations: int = 1_000_000,
+) -> np.ndarray:
+    """Optimal action values by value iteration, ``V_k(s) = max_a Q_k(s, a)``::
+
+        Q_0 = 0,   Q_k = r + gamma * continue_prob @ max_a Q_{k-1}
+
+    Args:
+        model: the MDP.
+        gamma: the discount factor, in [0, 1].
+        horizon: if given, run exactly this many backups: ``Q_horizon`` is then the optimal
+            value with ``horizon`` steps left (the optimum may depend on the time left). If
+            None, iterate until no value moves by more than ``tolerance``.
+
+    Returns:
+        The Q-table, shape (n_states, n_actions).
+    """
+    q_table = np.zeros_like(model.expected_reward)
+    n_backups = max_iterations if horizon is None else horizon
+    for _ in range(n_backups):
+        new_q_table = bellman_backup(model, q_table.max(axis=1), gamma)
+        converged = np.max(np.abs(new_q_table - q_table)) <= tolerance
+        q_table = new_q_table
+        if horizon is None and converged:
+            return q_table
+    if horizon is None:
+        raise ValueError(f"value iteration did not converge in {max_iterations} iterations")
+    return q_table
+
+
+def optimal_return(model: TabularModel, gamma: float = 1.0) -> float:
+    """The best expected return from the initial state within the model's time limit.
+
+    With the time limit as a horizon, the optimum is over all (time-dependent) policies.
+
+    >>> round(optimal_return(tabular_model(gym.make("FrozenLake-v1"))), 4)
+    0.7442
+    """
+    q_table = value_iteration(model, gamma, horizon=model.horizon)
+    return float(model.initial_distribution @ q_table.max(axis=1))
+
+
+def greedy_policy(q_table: np.ndarray) -> np.ndarray:
+    """The greedy policy of a Q-table as action probabilities, uniform over tied actions::
+
+        pi(a | s) = 1 / |argmax_b Q(s, b)|  if a is a maximizer, else 0
+
+    This is exactly the policy that :func:`tabq.policy.greedy_action` samples from.
+    """
+    is_best = q_table == q_table.max(axis=1, keepdims=True)
+    return is_best / is_best.sum(axis=1, keepdims=True)
+
+
+def policy_values(
+    model: TabularModel,
+    policy: np.ndarray,
+    gamma: float = 1.0,
+    horizon: int | None = None,
+    tolerance: float = 1e-12,
+    max_iterations: int = 1_000_000,
+) -> np.ndarray:
+    """Exact state values of a stationary policy, ``V(s) = sum_a pi(a|s) Q(s, a)``::
+
+        V_0 = 0,   V_k = sum_a pi(a | .) * (r + gamma * continue_prob @ V_{k-1})
+
+    Args:
+        model: the MDP.
+        policy: action probabilities, shape (n_states, n_actions), rows summing to 1.
+        gamma: the discount factor.
+        horizon: if given, exactly this many steps (``V_horizon``: the expected return of an
+            episode cut off after ``horizon`` steps). If None, iterate to convergence.
+    """
+    values = np.zeros(model.n_states)
+    n_backups = max_iterations if horizon is None else horizon
+    for _ in range(n_backups):
+        new_values = np.sum(policy * bellman_backup(model, values, gamma), axis=1)
+        converged = np.max(np.abs(new_values - values)) <= tolerance
+        values = new_values
+        if horizon is None and converged:
+            return values
+    if horizon is None:
+        raise ValueError(f"policy evaluation did not converge in {max_iterations} iterations")
+    return values
+
+
+def greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0) -> float:
+    """The exact expected return of a Q-table's greedy policy, from the initial state and
+    within the model's time limit. On FrozenLake this is the success probability.
+
+    Raises:
+        ValueError: if the Q-table's shape does not match the model, or it holds NaN.
+    """
+    expected_shape = (model.n_states, model.n_actions)
+    if q_table.shape != expected_shape:
+        raise ValueError(f"Q-table must have shape {expected_shape}, got {q_table.shape}")
+    if not np.all(np.isfinite(q_table)):
+        raise ValueError("Q-table holds NaN or infinite values")
+    values = policy_values(model, greedy_policy(q_table), gamma, horizon=model.horizon)
+    return float(model.initial_distribution @ values)

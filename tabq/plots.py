@@ -1,0 +1,115 @@
+"""Figures of the series. Each function draws on ``ax`` (a new figure if None) and returns it."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+__all__ = ["plot_epsilon_schedule", "plot_frozenlake_policy", "plot_learning_curve"]
+
+FROZENLAKE_ARROWS = {0: (-1, 0), 1: (0, -1), 2: (1, 0), 3: (0, 1)}
+"""FrozenLake's actions as (dx, dy) on the map drawn with row 0 at the top:
+LEFT, DOWN, RIGHT, UP."""
+
+
+def _axes(ax: plt.Axes | None) -> plt.Axes:
+    return plt.subplots()[1] if ax is None else ax
+
+
+def rolling_mean(values: np.ndarray, window: int) -> np.ndarray:
+    """Mean of each run of ``window`` consecutive values (``len(values) - window + 1`` of them)."""
+    if window < 1:
+        raise ValueError(f"window must be >= 1, got {window}")
+    cumulative = np.cumsum(np.insert(np.asarray(values, dtype=float), 0, 0.0))
+    return (cumulative[window:] - cumulative[:-window]) / window
+
+
+def plot_learning_curve(
+    episode_returns: np.ndarray,
+    episode_lengths: np.ndarray | None = None,
+    window: int = 100,
+    ax: plt.Axes | None = None,
+    **plot_kwargs,
+) -> plt.Axes:
+    """The rolling mean of training episode returns, against the episode or, given the
+    episode lengths, against the environment step at which each episode ended."""
+    ax = _axes(ax)
+    window = min(window, len(episode_returns))
+    means = rolling_mean(episode_returns, window)
+    if episode_lengths is None:
+        x, xlabel = np.arange(window, len(episode_returns) + 1), "episode"
+    else:
+        x, xlabel = np.cumsum(episode_lengths)[window - 1 :], "environment step"
+    ax.plot(x, means, **plot_kwargs)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(f"mean return of the last {window} episodes")
+    return ax
+
+
+def plot_epsilon_schedule(
+    schedule, n_steps: int, ax: plt.Axes | None = None, **plot_kwargs
+) -> plt.Axes:
+    """epsilon(t) for t = 0 .. n_steps - 1."""
+    ax = _axes(ax)
+    steps = np.arange(n_steps)
+    ax.plot(steps, [schedule(int(step)) for step in steps], **plot_kwargs)
+    ax.set_xlabel("environment step")
+    ax.set_ylabel("epsilon")
+    return ax
+
+
+def plot_frozenlake_policy(
+    desc: np.ndarray, q_table: np.ndarray, ax: plt.Axes | None = None, title: str | None = None
+) -> plt.Axes:
+    """A FrozenLake map coloured by the state value max_a Q(s, a), with the greedy action as
+    an arrow on each frozen tile (every tied action gets one) and S, H, G marked.
+
+    Args:
+        desc: the map, ``env.unwrapped.desc`` (rows of bytes such as b"SFFF").
+        q_table: shape (n_rows * n_cols, 4).
+    """
+    ax = _axes(ax)
+    tiles = np.asarray(desc).astype(str)
+    n_rows, n_cols = tiles.shape
+    if q_table.shape != (n_rows * n_cols, 4):
+        raise ValueError(
+            f"Q-table must have shape {(n_rows * n_cols, 4)} for this map, got {q_table.shape}"
+        )
+    values = q_table.max(axis=1).reshape(n_rows, n_cols)
+    image = ax.imshow(values, cmap="viridis", vmin=0.0, vmax=max(values.max(), 1e-9))
+    plt.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="max_a Q(s, a)")
+    for state in range(n_rows * n_cols):
+        row, col = divmod(state, n_cols)
+        tile = tiles[row, col]
+        if tile in "HG":
+            ax.text(
+                col,
+                row,
+                tile,
+                ha="center",
+                va="center",
+                color="white",
+                fontsize=14,
+                fontweight="bold",
+            )
+            continue
+        row_q = q_table[state]
+        for action in np.flatnonzero(row_q == row_q.max()):
+            dx, dy = FROZENLAKE_ARROWS[int(action)]
+            ax.arrow(
+                col - 0.2 * dx,
+                row - 0.2 * dy,
+                0.2 * dx,
+                0.2 * dy,
+                head_width=0.15,
+                head_length=0.12,
+                color="white",
+                length_includes_head=False,
+            )
+        if tile == "S":
+            ax.text(col - 0.35, row - 0.3, "S", color="white", fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if title:
+        ax.set_title(title)
+    return ax

@@ -1,0 +1,114 @@
+"""Action selection: greedy with uniform random tie-breaking, epsilon-greedy, epsilon schedules.
+
+Every function here works on one row of Q-values (shape ``(n_actions,)``) and on a batch of
+rows (shape ``(..., n_actions)``) alike, so the scalar learner and the batched one share them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ExponentialDecay", "epsilon_greedy_action", "greedy_action"]
+
+
+def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A maximizer of the Q-values, chosen uniformly at random among ties.
+
+    ``np.argmax`` returns the *first* maximizer, so on an all-zero Q-table it always picks
+    action 0 (LEFT in FrozenLake) and the agent never discovers the rest. Here every tied
+    action is equally likely::
+
+        a = argmax_a Q(s, a),   ties broken uniformly at random
+
+    >>> rng = np.random.default_rng(0)
+    >>> sorted({int(greedy_action(np.zeros(4), rng)) for _ in range(100)})
+    [0, 1, 2, 3]
+    >>> int(greedy_action(np.array([0.1, 0.7, 0.2]), rng))
+    1
+
+    Args:
+        q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
+        rng: the generator that breaks ties.
+
+    Returns:
+        The chosen actions, shape ``q_values.shape[:-1]`` (a 0-d array for one row).
+    """
+    # lexsort orders by its last key first: by Q-value, then by a uniform random key among
+    # equal Q-values. The last position holds a maximizer, each tied one with equal chance.
+    random_keys = rng.random(q_values.shape)
+    return np.lexsort((random_keys, q_values), axis=-1)[..., -1]
+
+
+def epsilon_greedy_action(
+    q_values: np.ndarray, epsilon: float, rng: np.random.Generator
+) -> np.ndarray:
+    """With probability epsilon a uniformly random action, otherwise :func:`greedy_action`.
+
+    >>> rng = np.random.default_rng(0)
+    >>> int(epsilon_greedy_action(np.array([0.0, 1.0]), 0.0, rng))
+    1
+
+    Args:
+        q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
+        epsilon: the exploration probability, in [0, 1].
+        rng: the generator for exploration and tie-breaking.
+
+    Returns:
+        The chosen actions, shape ``q_values.shape[:-1]``.
+    """
+    n_actions = q_values.shape[-1]
+    batch_shape = q_values.shape[:-1]
+    explore = rng.random(batch_shape) < epsilon
+    random_actions = rng.integers(n_actions, size=batch_shape)
+    return np.where(explore, random_actions, greedy_action(q_values, rng))
+
+
+@dataclass(frozen=True)
+class ExponentialDecay:
+    """Exploration rate multiplied by ``factor`` each step, down to ``floor``::
+
+        epsilon(t) = max(floor, start * factor ** t)
+
+    The blog's schedule is the default: 1.0, times 0.99995 a step, down to 0.1, which it
+    reaches after ln(0.1) / ln(0.99995) = 46,050 steps.
+
+    >>> schedule = ExponentialDecay()
+    >>> schedule(0), round(schedule(10_000), 4), schedule(100_000)
+    (1.0, 0.6065, 0.1)
+    >>> schedule.steps_to_floor
+    46051
+    """
+
+    start: float = 1.0
+    """epsilon at step 0."""
+    factor: float = 0.99995
+    """multiplier applied once per environment step, in (0, 1]."""
+    floor: float = 0.1
+    """the smallest epsilon the schedule returns."""
+
+    def __post_init__(self) -> None:
+        for name in ("start", "floor"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                raise ValueError(f"epsilon {name} must be a number in [0, 1], got {value!r}")
+        if not (isinstance(self.factor, (int, float)) and 0.0 < self.factor <= 1.0):
+            raise ValueError(f"epsilon factor must be a number in (0, 1], got {self.factor!r}")
+        if self.floor > self.start:
+            raise ValueError(
+                f"epsilon floor must not exceed start, got floor {self.floor} > start {self.start}"
+            )
+
+    def __call__(self, step: int) -> float:
+        return max(self.floor, self.start * self.factor**step)
+
+    @property
+    def steps_to_floor(self) -> int:
+        """The first step at which epsilon equals the floor."""
+        if self.floor >= self.start:
+            return 0
+        if self.factor == 1.0 or self.floor == 0.0:
+            raise ValueError("this schedule never reaches its floor")
+        return math.ceil(math.log(self.floor / self.start) / math.log(self.factor))

@@ -1,0 +1,87 @@
+"""Greedy rollouts rendered as ``rgb_array`` frames and written as a looping GIF."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import gymnasium as gym
+import imageio.v3 as iio
+import numpy as np
+
+from tabq.evaluation import EVALUATION_SEED, greedy_episode
+
+__all__ = ["record_frames", "record_gif", "write_gif"]
+
+
+def record_frames(
+    env: gym.Env, q_table: np.ndarray, n_episodes: int = 3, seed: int = EVALUATION_SEED
+) -> list[np.ndarray]:
+    """Render ``n_episodes`` greedy episodes; returns their frames, (height, width, 3) uint8.
+
+    Raises:
+        ValueError: if the env does not render ``rgb_array`` frames, or ``n_episodes < 1``.
+    """
+    if env.render_mode != "rgb_array":
+        raise ValueError(
+            f'recording needs an env made with render_mode="rgb_array", got {env.render_mode!r}'
+        )
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+    rng = np.random.default_rng(seed)
+    frames: list[np.ndarray] = []
+    obs, _ = env.reset(seed=seed)
+    for episode in range(n_episodes):
+        if episode > 0:
+            obs, _ = env.reset()
+        greedy_episode(env, q_table, obs, rng, frames)
+    return frames
+
+
+def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: float = 100) -> Path:
+    """Write frames as a GIF that loops forever, atomically (a temporary file, then renamed).
+
+    imageio's GIF writer takes the frame ``duration`` in milliseconds (it no longer takes
+    ``fps``) and ``loop=0`` for endless looping.
+    """
+    if not frames:
+        raise ValueError("no frames to write")
+    if frame_duration_ms <= 0:
+        raise ValueError(f"frame_duration_ms must be > 0, got {frame_duration_ms}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".gif")
+    os.close(handle)
+    try:
+        iio.imwrite(
+            temporary, np.stack(frames), extension=".gif", duration=frame_duration_ms, loop=0
+        )
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+    return path
+
+
+def record_gif(
+    env: gym.Env,
+    q_table: np.ndarray,
+    path: str | Path,
+    n_episodes: int = 3,
+    seed: int = EVALUATION_SEED,
+    frame_duration_ms: float = 100,
+) -> int:
+    """Record greedy episodes of ``q_table`` on ``env`` to a GIF at ``path``.
+
+    >>> env = gym.make("FrozenLake-v1", is_slippery=False, render_mode="rgb_array")
+    >>> import tempfile, os
+    >>> record_gif(env, np.zeros((16, 4)), os.path.join(tempfile.mkdtemp(), "a.gif"), 1) > 1
+    True
+
+    Returns:
+        The number of frames written.
+    """
+    frames = record_frames(env, q_table, n_episodes, seed)
+    write_gif(frames, path, frame_duration_ms)
+    return len(frames)
