@@ -32,7 +32,7 @@ from tabq.planning import (
     value_iteration,
 )
 from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
-from tabq.presets import PRESETS, EnvConfig, Preset, TestConfig, get_preset, train_preset
+from tabq.presets import PRESETS, CheckpointTest, EnvConfig, Preset, get_preset, train_preset
 from tabq.recording import record_frames, record_gif, write_gif
 from tabq.runs import Run, load_run, save_run
 
@@ -51,7 +51,7 @@ __all__ = [
     "QLearningConfig",
     "Run",
     "TabularModel",
-    "TestConfig",
+    "CheckpointTest",
     "TrainResult",
     "check_discrete_env",
     "epsilon_greedy_action",

@@ -55,7 +55,7 @@ def greedy_returns(
         raise TypeError(f"n_episodes must be an integer, got {n_episodes!r}")
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
-    expected_shape = (env.observation_space.n, env.action_space.n)
+    expected_shape = (int(env.observation_space.n), int(env.action_space.n))
     if q_table.shape != expected_shape:
         raise ValueError(f"Q-table shape {q_table.shape} does not match the env's {expected_shape}")
     rng = np.random.default_rng(seed)

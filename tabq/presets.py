@@ -15,7 +15,7 @@ from tabq.evaluation import TEST_SEED, BlogTest, EpisodeTest, ExactTest
 from tabq.learner import QLearningConfig, TrainResult, q_learning
 from tabq.policy import ExponentialDecay
 
-__all__ = ["PRESETS", "EnvConfig", "Preset", "TestConfig", "get_preset", "train_preset"]
+__all__ = ["PRESETS", "EnvConfig", "Preset", "CheckpointTest", "get_preset", "train_preset"]
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ TEST_KINDS = ("exact", "episodes", "blog")
 
 
 @dataclass(frozen=True)
-class TestConfig:
+class CheckpointTest:
     """The periodic greedy test that picks the best checkpoint (see :mod:`tabq.evaluation`)."""
 
     kind: str | None = "exact"
@@ -74,7 +74,7 @@ class Preset:
     description: str
     env: EnvConfig
     learning: QLearningConfig
-    test: TestConfig = field(default_factory=TestConfig)
+    test: CheckpointTest = field(default_factory=CheckpointTest)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -102,7 +102,7 @@ PRESETS: dict[str, Preset] = {
                 epsilon=ExponentialDecay(1.0, 0.99995, 0.1),
                 callback_freq=5_000,
             ),
-            test=TestConfig("exact"),
+            test=CheckpointTest("exact"),
         ),
         Preset(
             name="frozenlake8x8",
@@ -116,7 +116,7 @@ PRESETS: dict[str, Preset] = {
                 epsilon=ExponentialDecay(1.0, 0.99999, 0.1),
                 callback_freq=10_000,
             ),
-            test=TestConfig("exact"),
+            test=CheckpointTest("exact"),
         ),
     )
 }

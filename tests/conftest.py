@@ -1,0 +1,59 @@
+"""Small hand-checkable environments shared by the tests."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+
+class ChainEnv(gym.Env):
+    """States 0 .. length-1 in a line; every action moves one step right.
+
+    Reaching the last state gives reward 1 and terminates. With one action there is no
+    choice, so Q-learning's updates can be checked by hand.
+    """
+
+    def __init__(self, length: int = 2, n_actions: int = 1):
+        self.length = length
+        self.observation_space = gym.spaces.Discrete(length)
+        self.action_space = gym.spaces.Discrete(n_actions)
+        self.state = 0
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.state = 0
+        return self.state, {}
+
+    def step(self, action):
+        self.state += 1
+        terminated = self.state == self.length
+        reward = 1.0 if terminated else 0.0
+        return min(self.state, self.length - 1), reward, terminated, False, {}
+
+
+class ForeverEnv(gym.Env):
+    """One state, reward 1 every step, never terminates: only a time limit ends it."""
+
+    observation_space = gym.spaces.Discrete(1)
+    action_space = gym.spaces.Discrete(1)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return 0, {}
+
+    def step(self, action):
+        return 0, 1.0, False, False, {}
+
+
+@pytest.fixture
+def chain_env():
+    return ChainEnv()
+
+
+@pytest.fixture
+def forever_env_one_step():
+    return gym.wrappers.TimeLimit(ForeverEnv(), max_episode_steps=1)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

@@ -1,0 +1,95 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from tabq.evaluation import (
+    BlogTest,
+    EpisodeTest,
+    ExactTest,
+    greedy_returns,
+    keep_best,
+    success_rate,
+)
+from tabq.planning import greedy_return, tabular_model, value_iteration
+
+from .conftest import ForeverEnv
+
+
+def three_step_episodes():
+    """Reward 1 every step, truncated after 3 steps: every episode returns 3."""
+    return gym.wrappers.TimeLimit(ForeverEnv(), max_episode_steps=3)
+
+
+def test_greedy_returns_gives_one_return_per_episode_reproducibly():
+    env = gym.make("FrozenLake-v1")
+    q_table = value_iteration(tabular_model(env), 0.99)
+    first = greedy_returns(env, q_table, 50, seed=5)
+    assert first.shape == (50,)
+    assert set(np.unique(first)) <= {0.0, 1.0}
+    np.testing.assert_array_equal(first, greedy_returns(env, q_table, 50, seed=5))
+
+
+@pytest.mark.parametrize(
+    "n_episodes, error, message",
+    [
+        (0, ValueError, "n_episodes must be >= 1, got 0"),
+        (2.0, TypeError, "n_episodes must be an integer"),
+    ],
+)
+def test_greedy_returns_refuses_bad_episode_counts(n_episodes, error, message):
+    with pytest.raises(error, match=message):
+        greedy_returns(gym.make("FrozenLake-v1"), np.zeros((16, 4)), n_episodes)
+
+
+def test_greedy_returns_refuses_a_q_table_of_the_wrong_shape():
+    with pytest.raises(ValueError, match=r"shape \(64, 4\) does not match the env's \(16, 4\)"):
+        greedy_returns(gym.make("FrozenLake-v1"), np.zeros((64, 4)), 1)
+
+
+def test_success_rate_counts_returns_reaching_the_threshold():
+    assert success_rate(np.array([0.0, 1.0, 1.0, 0.0]), 1.0) == 0.5
+
+
+def test_blog_test_scores_only_finished_episodes():
+    # 7 steps of 3-step episodes: two finished (return 3 each) and one cut after 1 step.
+    # The blog's formula gives (3 + 3 + 1) / 2 = 3.5; the right answer is 3.
+    test = BlogTest(three_step_episodes(), n_steps=7)
+    assert test(np.zeros((1, 1))) == 3.0
+
+
+def test_blog_test_without_a_finished_episode_scores_nan():
+    assert np.isnan(BlogTest(three_step_episodes(), n_steps=2)(np.zeros((1, 1))))
+
+
+def test_episode_test_is_the_mean_greedy_return_on_new_episodes_each_time():
+    env = gym.make("FrozenLake-v1")
+    q_table = value_iteration(tabular_model(env), 0.99)
+    test = EpisodeTest(env, n_episodes=200, seed=1)
+    scores = [test(q_table) for _ in range(3)]
+    assert all(0.0 <= score <= 1.0 for score in scores)
+    assert len(set(scores)) > 1
+
+
+def test_exact_test_is_the_exact_greedy_return():
+    env = gym.make("FrozenLake-v1")
+    q_table = value_iteration(tabular_model(env), 0.99)
+    assert ExactTest(env)(q_table) == greedy_return(tabular_model(env), q_table)
+
+
+def test_keep_best_copies_only_an_improvement():
+    best_q_table = np.zeros((2, 2))
+    best = keep_best(best_q_table, 0.5, np.ones((2, 2)), 0.4)
+    assert best == 0.5 and np.all(best_q_table == 0)
+    best = keep_best(best_q_table, best, np.ones((2, 2)), 0.6)
+    assert best == 0.6 and np.all(best_q_table == 1)
+    best = keep_best(best_q_table, best, np.full((2, 2), 2.0), np.nan)
+    assert best == 0.6 and np.all(best_q_table == 1)
+
+
+def test_keep_best_works_per_run_on_stacked_tables():
+    best_q_tables = np.zeros((3, 2, 2))
+    scores = keep_best(
+        best_q_tables, np.array([0.5, 0.5, 0.5]), np.ones((3, 2, 2)), np.array([0.4, 0.9, np.nan])
+    )
+    np.testing.assert_array_equal(scores, [0.5, 0.9, 0.5])
+    np.testing.assert_array_equal(best_q_tables.sum(axis=(1, 2)), [0, 4, 0])

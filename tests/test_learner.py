@@ -1,0 +1,135 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from tabq.learner import QLearningConfig, q_learning, td_target, td_update
+from tabq.policy import ExponentialDecay
+
+NO_EXPLORATION = ExponentialDecay(start=0.0, factor=1.0, floor=0.0)
+
+
+def test_td_target_bootstraps_unless_terminal():
+    assert td_target(1.0, 2.0, False, 0.5) == 2.0
+    assert td_target(1.0, 2.0, True, 0.5) == 1.0
+
+
+def test_td_target_and_update_work_elementwise_on_arrays():
+    targets = td_target(np.array([1.0, 1.0]), np.array([2.0, 2.0]), np.array([False, True]), 0.5)
+    np.testing.assert_array_equal(targets, [2.0, 1.0])
+    np.testing.assert_allclose(td_update(np.array([0.0, 1.0]), targets, 0.25), [0.5, 1.0])
+
+
+def test_td_update_moves_alpha_of_the_way_to_the_target():
+    assert td_update(0.5, 1.0, 0.1) == pytest.approx(0.55)
+
+
+def test_q_learning_matches_a_hand_computation(chain_env):
+    # Two-state chain, one action, alpha 0.5, gamma 0.9. Episode = (0 -> 1, r 0), (1 -> end, r 1).
+    # Episode 1: Q(0) = 0 + 0.5 * (0 + 0.9 * 0 - 0) = 0;      Q(1) = 0 + 0.5 * (1 - 0) = 0.5
+    # Episode 2: Q(0) = 0 + 0.5 * (0 + 0.9 * 0.5 - 0) = 0.225; Q(1) = 0.5 + 0.5 * (1 - 0.5) = 0.75
+    config = QLearningConfig(alpha=0.5, gamma=0.9, n_steps=4, epsilon=NO_EXPLORATION)
+    result = q_learning(chain_env, config, seed=0, progress=False)
+    np.testing.assert_allclose(result.q_table[:, 0], [0.225, 0.75])
+    np.testing.assert_array_equal(result.episode_returns, [1.0, 1.0])
+    np.testing.assert_array_equal(result.episode_lengths, [2, 2])
+
+
+def test_truncation_bootstraps_by_default(forever_env_one_step):
+    # reward 1, every step truncated; alpha 0.5, gamma 0.9:
+    # Q = 0 + 0.5 * (1 + 0.9 * 0 - 0) = 0.5, then 0.5 + 0.5 * (1 + 0.9 * 0.5 - 0.5) = 0.975
+    config = QLearningConfig(alpha=0.5, gamma=0.9, n_steps=2, epsilon=NO_EXPLORATION)
+    result = q_learning(forever_env_one_step, config, seed=0, progress=False)
+    assert result.q_table[0, 0] == pytest.approx(0.975)
+
+
+def test_truncation_as_terminal_reproduces_the_blog(forever_env_one_step):
+    # the blog's choice: the target is the reward alone, Q = 0.5, then 0.5 + 0.5 * (1 - 0.5)
+    config = QLearningConfig(
+        alpha=0.5, gamma=0.9, n_steps=2, epsilon=NO_EXPLORATION, truncation_is_terminal=True
+    )
+    result = q_learning(forever_env_one_step, config, seed=0, progress=False)
+    assert result.q_table[0, 0] == pytest.approx(0.75)
+
+
+def test_the_same_seed_gives_the_same_q_table_bit_for_bit():
+    config = QLearningConfig(n_steps=20_000)
+    tables = [
+        q_learning(gym.make("FrozenLake-v1"), config, seed=3, progress=False).q_table
+        for _ in range(2)
+    ]
+    other = q_learning(gym.make("FrozenLake-v1"), config, seed=4, progress=False).q_table
+    assert tables[0].tobytes() == tables[1].tobytes()
+    assert tables[0].tobytes() != other.tobytes()
+
+
+def test_the_callback_runs_every_callback_freq_steps_and_the_best_table_is_kept():
+    scores = iter([0.1, 0.9, 0.2, 0.5])
+    snapshots = []
+
+    def callback(q_table):
+        snapshots.append(q_table.copy())
+        return next(scores)
+
+    config = QLearningConfig(n_steps=2_000, callback_freq=500)
+    result = q_learning(
+        gym.make("FrozenLake-v1", is_slippery=False),
+        config,
+        seed=0,
+        callback=callback,
+        progress=False,
+    )
+    np.testing.assert_array_equal(result.test_steps, [500, 1000, 1500, 2000])
+    np.testing.assert_array_equal(result.test_scores, [0.1, 0.9, 0.2, 0.5])
+    assert result.best_score == 0.9
+    np.testing.assert_array_equal(result.best_q_table, snapshots[1])
+    assert result.best_q_table is not result.q_table
+
+
+def test_without_a_callback_the_best_table_is_the_final_one(chain_env):
+    result = q_learning(chain_env, QLearningConfig(n_steps=10), seed=0, progress=False)
+    np.testing.assert_array_equal(result.best_q_table, result.q_table)
+    assert np.isnan(result.best_score)
+    assert result.test_steps.size == 0
+
+
+def test_an_all_zero_start_explores_every_action_thanks_to_random_ties():
+    # with np.argmax and no exploration FrozenLake's agent would only ever press LEFT
+    config = QLearningConfig(n_steps=2_000, epsilon=NO_EXPLORATION)
+    result = q_learning(
+        gym.make("FrozenLake-v1", is_slippery=False), config, seed=0, progress=False
+    )
+    assert result.q_table.shape == (16, 4)
+    assert result.episode_lengths.sum() <= 2_000
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"alpha": 0.0}, ValueError, r"alpha must be in \(0.0, 1.0\], got 0.0"),
+        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0.0, 1.0\], got 1.5"),
+        ({"gamma": -0.1}, ValueError, r"gamma must be in \[0.0, 1.0\], got -0.1"),
+        ({"gamma": 1.01}, ValueError, r"gamma must be in \[0.0, 1.0\], got 1.01"),
+        ({"n_steps": 0}, ValueError, "n_steps must be >= 1, got 0"),
+        ({"n_steps": 2.5}, TypeError, "n_steps must be an integer, got float 2.5"),
+        ({"alpha": "0.1"}, TypeError, "alpha must be a number, got str '0.1'"),
+        ({"callback_freq": 0}, ValueError, "callback_freq must be >= 1, got 0"),
+    ],
+)
+def test_bad_hyperparameters_are_refused(kwargs, error, message):
+    with pytest.raises(error, match=message):
+        QLearningConfig(**kwargs)
+
+
+def test_a_box_observation_space_is_refused_naming_the_wrapper():
+    with pytest.raises(
+        TypeError, match=r"Discrete observation space, got Box.*DiscretizeObservation"
+    ):
+        q_learning(gym.make("CartPole-v1"), QLearningConfig(n_steps=10), seed=0, progress=False)
+
+
+def test_a_box_action_space_is_refused_naming_the_wrapper():
+    env = gym.wrappers.TransformObservation(
+        gym.make("Pendulum-v1"), lambda obs: 0, gym.spaces.Discrete(1)
+    )
+    with pytest.raises(TypeError, match=r"Discrete action space, got Box.*DiscretizeAction"):
+        q_learning(env, QLearningConfig(n_steps=10), seed=0, progress=False)

@@ -1,0 +1,129 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from tabq.evaluation import greedy_returns
+from tabq.planning import (
+    greedy_policy,
+    greedy_return,
+    optimal_return,
+    policy_values,
+    tabular_model,
+    value_iteration,
+)
+
+
+@pytest.mark.parametrize(
+    "env_id, kwargs, horizon, optimum",
+    [
+        ("FrozenLake-v1", {}, 100, 0.7442),
+        ("FrozenLake8x8-v1", {}, 200, 0.9132),
+    ],
+)
+def test_value_iteration_reaches_the_known_optimum_within_the_time_limit(
+    env_id, kwargs, horizon, optimum
+):
+    model = tabular_model(gym.make(env_id, **kwargs))
+    assert model.horizon == horizon
+    assert optimal_return(model) == pytest.approx(optimum, abs=5e-5)
+
+
+@pytest.mark.parametrize(
+    "env_id, gamma, success",
+    [
+        ("FrozenLake-v1", 0.99, 0.7402),
+        ("FrozenLake8x8-v1", 0.99, 0.8630),
+        ("FrozenLake8x8-v1", 0.999, 0.8857),
+    ],
+)
+def test_the_gamma_optimal_stationary_policy_falls_short_of_the_time_limited_optimum(
+    env_id, gamma, success
+):
+    model = tabular_model(gym.make(env_id))
+    q_table = value_iteration(model, gamma)
+    assert greedy_return(model, q_table) == pytest.approx(success, abs=5e-5)
+    assert greedy_return(model, q_table) < optimal_return(model)
+
+
+def test_the_frozenlake_8x8_map_keeps_a_100_step_limit_under_frozenlake_v1():
+    model = tabular_model(gym.make("FrozenLake-v1", map_name="8x8"))
+    assert model.horizon == 100
+    assert optimal_return(model) < 0.9132
+
+
+def test_the_model_arrays_equal_the_transition_table():
+    env = gym.make("FrozenLake-v1")
+    model = tabular_model(env)
+    table = env.unwrapped.P
+    for state in range(16):
+        for action in range(4):
+            outcomes = table[state][action]
+            assert model.expected_reward[state, action] == pytest.approx(
+                sum(p * r for p, _, r, _ in outcomes)
+            )
+            continuing = sum(p for p, _, _, terminated in outcomes if not terminated)
+            assert model.continue_prob[state, action].sum() == pytest.approx(continuing)
+
+
+def test_greedy_policy_is_uniform_over_ties():
+    q_table = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 3.0, 3.0, 2.0]])
+    np.testing.assert_array_equal(
+        greedy_policy(q_table), [[0.25, 0.25, 0.25, 0.25], [0.0, 0.5, 0.5, 0.0]]
+    )
+
+
+def test_finite_horizon_policy_evaluation_by_hand():
+    # 4x4 non-slippery, always RIGHT from the start: 0 -> 1 -> 2 -> 3 -> 3 ... never the goal
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    model = tabular_model(env)
+    always_down = np.zeros((16, 4))
+    always_down[:, 1] = 1.0
+    # DOWN from 0 goes 0 -> 4 -> 8 -> 12 and stays at 12 (row 3, col 0): no goal either
+    assert policy_values(model, always_down, horizon=100)[0] == 0.0
+    # the shortest path (6 steps) reaches the goal with probability 1 within 6 steps, not 5
+    shortest = np.zeros((16, 4))
+    for state, action in {0: 1, 4: 1, 8: 2, 9: 1, 13: 2, 14: 2}.items():
+        shortest[state, action] = 1.0
+    shortest[shortest.sum(axis=1) == 0, 0] = 1.0
+    assert policy_values(model, shortest, horizon=6)[0] == 1.0
+    assert policy_values(model, shortest, horizon=5)[0] == 0.0
+
+
+@pytest.mark.parametrize("q_table_kind", ["optimal", "all-zero (uniform random)"])
+def test_exact_policy_evaluation_agrees_with_monte_carlo(q_table_kind):
+    env = gym.make("FrozenLake-v1")
+    model = tabular_model(env)
+    q_table = value_iteration(model, 0.99) if q_table_kind == "optimal" else np.zeros((16, 4))
+    exact = greedy_return(model, q_table)
+    n_episodes = 4_000
+    returns = greedy_returns(env, q_table, n_episodes, seed=99)
+    standard_error = np.sqrt(exact * (1 - exact) / n_episodes)
+    assert abs(returns.mean() - exact) < 4 * standard_error
+
+
+def test_an_env_without_a_transition_table_is_refused():
+    with pytest.raises(
+        ValueError,
+        match=r"needs a toy-text env with a transition table env\."
+        r"unwrapped\.P",
+    ):
+        tabular_model(gym.make("CartPole-v1"))
+
+
+def test_a_transition_table_that_does_not_sum_to_one_is_refused():
+    env = gym.make("FrozenLake-v1")
+    env.unwrapped.P[5] = {a: [(0.5, 5, 0.0, True)] for a in range(4)}
+    with pytest.raises(ValueError, match="state 5, action 0 sum to 0.5, not 1"):
+        tabular_model(env)
+
+
+@pytest.mark.parametrize(
+    "q_table, message",
+    [
+        (np.zeros((16, 3)), r"must have shape \(16, 4\), got \(16, 3\)"),
+        (np.full((16, 4), np.nan), "NaN"),
+    ],
+)
+def test_greedy_return_refuses_a_q_table_that_does_not_fit(q_table, message):
+    with pytest.raises(ValueError, match=message):
+        greedy_return(tabular_model(gym.make("FrozenLake-v1")), q_table)

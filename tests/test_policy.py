@@ -1,0 +1,87 @@
+import numpy as np
+import pytest
+
+from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
+
+
+def test_greedy_action_picks_the_unique_maximum(rng):
+    q_values = np.array([0.1, 0.7, 0.2, -1.0])
+    assert {int(greedy_action(q_values, rng)) for _ in range(200)} == {1}
+
+
+@pytest.mark.parametrize(
+    "q_values, tied",
+    [
+        (np.zeros(4), [0, 1, 2, 3]),
+        (np.array([0.5, 0.2, 0.5, 0.5]), [0, 2, 3]),
+        (np.array([-1.0, 3.0, 3.0]), [1, 2]),
+    ],
+)
+def test_greedy_action_is_uniform_over_tied_actions(rng, q_values, tied):
+    n_draws = 12_000
+    counts = np.bincount(
+        [int(greedy_action(q_values, rng)) for _ in range(n_draws)], minlength=len(q_values)
+    )
+    expected = n_draws / len(tied)
+    # each tied count is Binomial(n, 1/k): 5 standard deviations is a safe band
+    band = 5 * np.sqrt(n_draws * (1 / len(tied)) * (1 - 1 / len(tied)))
+    assert set(np.flatnonzero(counts)) == set(tied)
+    assert np.all(np.abs(counts[tied] - expected) < band)
+
+
+def test_np_argmax_always_takes_the_first_tied_action():
+    # the blog's point, kept as a specification of what greedy_action avoids
+    assert {int(np.argmax(np.zeros(4))) for _ in range(10)} == {0}
+
+
+def test_greedy_action_works_on_a_batch_of_rows(rng):
+    q_values = np.array([[0.0, 1.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 5.0]])
+    actions = greedy_action(q_values, rng)
+    assert actions.shape == (3,)
+    assert actions.tolist() == [1, 0, 2]
+
+
+def test_greedy_action_is_reproducible_from_the_seed():
+    draws = [
+        [int(greedy_action(np.zeros(4), np.random.default_rng(7))) for _ in range(5)]
+        for _ in range(2)
+    ]
+    assert draws[0] == draws[1]
+
+
+def test_epsilon_one_is_uniformly_random_and_epsilon_zero_is_greedy(rng):
+    q_values = np.array([0.0, 0.0, 9.0])
+    greedy = [int(epsilon_greedy_action(q_values, 0.0, rng)) for _ in range(300)]
+    random = [int(epsilon_greedy_action(q_values, 1.0, rng)) for _ in range(3_000)]
+    assert set(greedy) == {2}
+    assert np.all(np.abs(np.bincount(random, minlength=3) - 1_000) < 5 * np.sqrt(3_000 * 2 / 9))
+
+
+def test_exponential_decay_follows_its_formula():
+    schedule = ExponentialDecay(start=1.0, factor=0.5, floor=0.1)
+    # 1, 0.5, 0.25, 0.125, then the floor
+    assert [schedule(t) for t in range(5)] == [1.0, 0.5, 0.25, 0.125, 0.1]
+    assert schedule.steps_to_floor == 4
+
+
+def test_the_blogs_schedule_reaches_its_floor_after_46051_steps():
+    schedule = ExponentialDecay()
+    assert (schedule.start, schedule.factor, schedule.floor) == (1.0, 0.99995, 0.1)
+    assert schedule(46_050) > 0.1
+    assert schedule(46_051) == 0.1
+    assert schedule.steps_to_floor == 46_051
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"start": 1.5}, r"epsilon start must be a number in \[0, 1\], got 1.5"),
+        ({"floor": -0.1}, r"epsilon floor must be a number in \[0, 1\], got -0.1"),
+        ({"factor": 0.0}, r"epsilon factor must be a number in \(0, 1\], got 0.0"),
+        ({"factor": 1.01}, r"epsilon factor must be a number in \(0, 1\], got 1.01"),
+        ({"start": 0.1, "floor": 0.5}, "epsilon floor must not exceed start"),
+    ],
+)
+def test_bad_schedules_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ExponentialDecay(**kwargs)

@@ -1,0 +1,46 @@
+import gymnasium as gym
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from PIL import Image
+
+from tabq.planning import tabular_model, value_iteration
+from tabq.recording import record_frames, record_gif, write_gif
+
+
+def test_a_gif_reads_back_with_one_frame_per_step_plus_the_first_of_each_episode(tmp_path):
+    env = gym.make("FrozenLake-v1", is_slippery=False, render_mode="rgb_array")
+    q_table = value_iteration(tabular_model(env), 0.99)  # the 6-step shortest path
+    path = tmp_path / "lake.gif"
+    n_frames = record_gif(env, q_table, path, n_episodes=2)
+    assert n_frames == 2 * (6 + 1)
+    frames = iio.imread(path, index=None)
+    height, width = env.render().shape[:2]
+    assert frames.shape[:3] == (n_frames, height, width)
+    with Image.open(path) as image:
+        assert image.info["loop"] == 0
+        assert image.info["duration"] == 100
+
+
+def test_recording_is_reproducible_from_the_seed():
+    env = gym.make("FrozenLake-v1", render_mode="rgb_array")
+    q_table = value_iteration(tabular_model(env), 0.99)
+    first, again = (record_frames(env, q_table, n_episodes=3, seed=11) for _ in range(2))
+    other = record_frames(env, q_table, n_episodes=3, seed=12)
+    assert np.array_equal(np.stack(first), np.stack(again))
+    assert len(other) != len(first) or not np.array_equal(np.stack(first), np.stack(other))
+
+
+def test_recording_needs_rgb_array_rendering():
+    with pytest.raises(ValueError, match='render_mode="rgb_array", got None'):
+        record_frames(gym.make("FrozenLake-v1"), np.zeros((16, 4)))
+
+
+def test_write_gif_leaves_no_temporary_file(tmp_path):
+    write_gif([np.zeros((8, 8, 3), np.uint8)] * 2, tmp_path / "a.gif", frame_duration_ms=50)
+    assert [p.name for p in tmp_path.iterdir()] == ["a.gif"]
+
+
+def test_write_gif_refuses_no_frames(tmp_path):
+    with pytest.raises(ValueError, match="no frames"):
+        write_gif([], tmp_path / "a.gif")
