@@ -3,6 +3,7 @@
 The package behind the tutorial series: one module per concept, re-exported here.
 """
 
+from tabq import plots
 from tabq.evaluation import (
     EVALUATION_SEED,
     TEST_SEED,
@@ -70,6 +71,7 @@ __all__ = [
     "record_gif",
     "save_run",
     "write_gif",
+    "plots",
     "success_rate",
     "tabular_model",
     "td_target",

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import gymnasium as gym
@@ -11,6 +9,7 @@ import imageio.v3 as iio
 import numpy as np
 
 from tabq.evaluation import EVALUATION_SEED, greedy_episode
+from tabq.files import write_atomically
 
 __all__ = ["record_frames", "record_gif", "write_gif"]
 
@@ -40,7 +39,7 @@ def record_frames(
 
 
 def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: float = 100) -> Path:
-    """Write frames as a GIF that loops forever, atomically (a temporary file, then renamed).
+    """Write frames as a GIF that loops forever, atomically (see :mod:`tabq.files`).
 
     imageio's GIF writer takes the frame ``duration`` in milliseconds (it no longer takes
     ``fps``) and ``loop=0`` for endless looping.
@@ -49,19 +48,10 @@ def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: flo
         raise ValueError("no frames to write")
     if frame_duration_ms <= 0:
         raise ValueError(f"frame_duration_ms must be > 0, got {frame_duration_ms}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".gif")
-    os.close(handle)
-    try:
-        iio.imwrite(
-            temporary, np.stack(frames), extension=".gif", duration=frame_duration_ms, loop=0
-        )
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
-    return path
+    gif = iio.imwrite(
+        "<bytes>", np.stack(frames), extension=".gif", duration=frame_duration_ms, loop=0
+    )
+    return write_atomically(path, gif)
 
 
 def record_gif(

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +16,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from tabq.files import write_atomically
 from tabq.learner import check_discrete_env
 from tabq.presets import EnvConfig
 
@@ -56,21 +55,9 @@ def save_run(path: str | Path, q_table: np.ndarray, config: dict) -> Path:
             f"q_table must be a 2-D float array, got {q_table.dtype} of shape {q_table.shape}"
         )
     config_json = json.dumps({"format": RUN_FORMAT, **config})
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     buffer = io.BytesIO()
     np.savez(buffer, q_table=q_table, config=np.array(config_json))
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as file:
-            file.write(buffer.getvalue())
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
-    return path
+    return write_atomically(path, buffer.getvalue())
 
 
 def load_run(path: str | Path) -> Run:
