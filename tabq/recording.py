@@ -70,7 +70,9 @@ def record_gif(
     True
 
     Returns:
-        The number of frames written.
+        The number of frames rendered. The GIF encoder merges identical consecutive frames
+        (an agent pushing against a wall) into one that is shown longer, so the file may
+        hold fewer.
     """
     frames = record_frames(env, q_table, n_episodes, seed)
     write_gif(frames, path, frame_duration_ms)
