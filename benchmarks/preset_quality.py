@@ -33,10 +33,14 @@ def main() -> None:
             seconds.append(time.perf_counter() - started)
             exact.append(tabq.greedy_return(model, result.best_q_table))
             fresh = tabq.greedy_returns(preset.env.make(), result.best_q_table, 1_000)
-            print(f"  seed {seed}: exact success {exact[-1]:.4f}, 1,000 fresh episodes "
-                  f"{fresh.mean():.3f}, trained in {seconds[-1]:.1f} s")
-        print(f"  min {min(exact):.4f}  mean {np.mean(exact):.4f}  "
-              f"training time {np.mean(seconds):.1f} s a seed")
+            print(
+                f"  seed {seed}: exact success {exact[-1]:.4f}, 1,000 fresh episodes "
+                f"{fresh.mean():.3f}, trained in {seconds[-1]:.1f} s"
+            )
+        print(
+            f"  min {min(exact):.4f}  mean {np.mean(exact):.4f}  "
+            f"training time {np.mean(seconds):.1f} s a seed"
+        )
 
 
 if __name__ == "__main__":

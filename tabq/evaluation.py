@@ -176,7 +176,8 @@ class ExactTest:
     """The exact expected greedy return, by policy evaluation on the env's ``P``.
 
     No sampling, so no selection bias: the best checkpoint is truly the best. Needs a
-    toy-text env (see :func:`tabq.planning.tabular_model`).
+    toy-text env (see :func:`tabq.planning.tabular_model`). Scores one Q-table, or a stack
+    of them (the batched engine's) at once.
     """
 
     def __init__(self, env: gym.Env, gamma: float = 1.0):

@@ -201,10 +201,13 @@ def q_learning(
     bar = tqdm(total=config.n_steps, disable=not progress, desc="Q-learning", unit="step")
     for step in range(config.n_steps):
         epsilon = config.epsilon(step)
-        if rng.random() < epsilon:
-            action = int(rng.integers(n_actions))
+        # one draw a step, used as tabq.epsilon_greedy_action documents (explore?, which
+        # random action, tie keys), so the batched engine can replay the same stream
+        uniforms = rng.random(n_actions + 2)
+        if uniforms[0] < epsilon:
+            action = int(uniforms[1] * n_actions)
         else:
-            action = int(greedy_action(q_table[obs], rng))
+            action = int(greedy_action(q_table[obs], uniforms[2:]))
 
         next_obs, reward, terminated, truncated, _ = env.step(action)
 

@@ -112,8 +112,14 @@ def tabular_model(env: gym.Env) -> TabularModel:
 
 
 def bellman_backup(model: TabularModel, values: np.ndarray, gamma: float) -> np.ndarray:
-    """One backup: ``Q(s, a) = r(s, a) + gamma * sum_s' continue_prob(s, a, s') V(s')``."""
-    return model.expected_reward + gamma * model.continue_prob @ values
+    """One backup: ``Q(s, a) = r(s, a) + gamma * sum_s' continue_prob(s, a, s') V(s')``.
+
+    ``values`` has shape (n_states,) or, for several value functions at once, (..., n_states);
+    the result has shape (..., n_states, n_actions).
+    """
+    return model.expected_reward + gamma * np.tensordot(
+        values, model.continue_prob, axes=([-1], [2])
+    )
 
 
 def value_iteration(
@@ -167,10 +173,11 @@ def greedy_policy(q_table: np.ndarray) -> np.ndarray:
 
         pi(a | s) = 1 / |argmax_b Q(s, b)|  if a is a maximizer, else 0
 
-    This is exactly the policy that :func:`tabq.policy.greedy_action` samples from.
+    This is exactly the policy that :func:`tabq.policy.greedy_action` samples from. Works on
+    one table (n_states, n_actions) and on a stack (..., n_states, n_actions).
     """
-    is_best = q_table == q_table.max(axis=1, keepdims=True)
-    return is_best / is_best.sum(axis=1, keepdims=True)
+    is_best = q_table == q_table.max(axis=-1, keepdims=True)
+    return is_best / is_best.sum(axis=-1, keepdims=True)
 
 
 def policy_values(
@@ -187,15 +194,19 @@ def policy_values(
 
     Args:
         model: the MDP.
-        policy: action probabilities, shape (n_states, n_actions), rows summing to 1.
+        policy: action probabilities, shape (n_states, n_actions) with rows summing to 1, or
+            a stack of policies (..., n_states, n_actions), evaluated all at once.
         gamma: the discount factor.
         horizon: if given, exactly this many steps (``V_horizon``: the expected return of an
             episode cut off after ``horizon`` steps). If None, iterate to convergence.
+
+    Returns:
+        The values, shape (..., n_states).
     """
-    values = np.zeros(model.n_states)
+    values = np.zeros(policy.shape[:-1])
     n_backups = max_iterations if horizon is None else horizon
     for _ in range(n_backups):
-        new_values = np.sum(policy * bellman_backup(model, values, gamma), axis=1)
+        new_values = np.sum(policy * bellman_backup(model, values, gamma), axis=-1)
         converged = np.max(np.abs(new_values - values)) <= tolerance
         values = new_values
         if horizon is None and converged:
@@ -205,17 +216,21 @@ def policy_values(
     return values
 
 
-def greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0) -> float:
+def greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
     """The exact expected return of a Q-table's greedy policy, from the initial state and
     within the model's time limit. On FrozenLake this is the success probability.
+
+    Given a stack of Q-tables (..., n_states, n_actions), evaluates them all at once and
+    returns an array of shape (...,); given one table, a float.
 
     Raises:
         ValueError: if the Q-table's shape does not match the model, or it holds NaN.
     """
     expected_shape = (model.n_states, model.n_actions)
-    if q_table.shape != expected_shape:
+    if q_table.shape[-2:] != expected_shape:
         raise ValueError(f"Q-table must have shape {expected_shape}, got {q_table.shape}")
     if not np.all(np.isfinite(q_table)):
         raise ValueError("Q-table holds NaN or infinite values")
     values = policy_values(model, greedy_policy(q_table), gamma, horizon=model.horizon)
-    return float(model.initial_distribution @ values)
+    returns = values @ model.initial_distribution
+    return float(returns) if q_table.ndim == 2 else returns

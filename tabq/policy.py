@@ -14,7 +14,7 @@ import numpy as np
 __all__ = ["ExponentialDecay", "epsilon_greedy_action", "greedy_action"]
 
 
-def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+def greedy_action(q_values: np.ndarray, rng: np.random.Generator | np.ndarray) -> np.ndarray:
     """A maximizer of the Q-values, chosen uniformly at random among ties.
 
     ``np.argmax`` returns the *first* maximizer, so on an all-zero Q-table it always picks
@@ -31,39 +31,53 @@ def greedy_action(q_values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
     Args:
         q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
-        rng: the generator that breaks ties.
+        rng: the generator that breaks ties, or the uniform random keys themselves (an
+            array shaped like ``q_values``: among tied actions the one with the largest key
+            wins).
 
     Returns:
         The chosen actions, shape ``q_values.shape[:-1]`` (a 0-d array for one row).
     """
-    # lexsort orders by its last key first: by Q-value, then by a uniform random key among
-    # equal Q-values. The last position holds a maximizer, each tied one with equal chance.
-    random_keys = rng.random(q_values.shape)
+    random_keys = rng.random(q_values.shape) if isinstance(rng, np.random.Generator) else rng
+    # lexsort orders by its last key first: by Q-value, then by the random key among equal
+    # Q-values. The last position holds a maximizer, each tied one with equal chance.
     return np.lexsort((random_keys, q_values), axis=-1)[..., -1]
 
 
-def epsilon_greedy_action(
-    q_values: np.ndarray, epsilon: float, rng: np.random.Generator
-) -> np.ndarray:
+def epsilon_greedy_action(q_values: np.ndarray, epsilon: float, uniforms: np.ndarray) -> np.ndarray:
     """With probability epsilon a uniformly random action, otherwise :func:`greedy_action`.
 
-    >>> rng = np.random.default_rng(0)
-    >>> int(epsilon_greedy_action(np.array([0.0, 1.0]), 0.0, rng))
+    All the randomness comes in as ``n_actions + 2`` uniforms per row, used as::
+
+        explore       = uniforms[..., 0] < epsilon
+        random action = floor(uniforms[..., 1] * n_actions)
+        tie keys      = uniforms[..., 2:]
+
+    so that a step always consumes the same numbers, whatever it decides.
+
+    >>> uniforms = np.array([0.05, 0.6, 0.3, 0.9])
+    >>> int(epsilon_greedy_action(np.array([0.0, 1.0]), 0.1, uniforms))  # 0.05 < 0.1: explore
     1
+    >>> int(epsilon_greedy_action(np.array([1.0, 0.0]), 0.0, uniforms))  # greedy
+    0
 
     Args:
         q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
         epsilon: the exploration probability, in [0, 1].
-        rng: the generator for exploration and tie-breaking.
+        uniforms: uniforms in [0, 1), shape ``(..., n_actions + 2)``.
 
     Returns:
         The chosen actions, shape ``q_values.shape[:-1]``.
     """
     n_actions = q_values.shape[-1]
-    batch_shape = q_values.shape[:-1]
-    explore = rng.random(batch_shape) < epsilon
-    random_actions = rng.integers(n_actions, size=batch_shape)
-    return np.where(explore, random_actions, greedy_action(q_values, rng))
+    if uniforms.shape != (*q_values.shape[:-1], n_actions + 2):
+        raise ValueError(
+            f"uniforms must have shape {(*q_values.shape[:-1], n_actions + 2)}, "
+            f"got {uniforms.shape}"
+        )
+    explore = uniforms[..., 0] < epsilon
+    random_actions = (uniforms[..., 1] * n_actions).astype(np.int64)
+    return np.where(explore, random_actions, greedy_action(q_values, uniforms[..., 2:]))
 
 
 @dataclass(frozen=True)

@@ -11,11 +11,21 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 
+from tabq.batched import BatchedResult, batched_q_learning
 from tabq.evaluation import TEST_SEED, BlogTest, EpisodeTest, ExactTest
 from tabq.learner import QLearningConfig, TrainResult, q_learning
 from tabq.policy import ExponentialDecay
+from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 
-__all__ = ["PRESETS", "EnvConfig", "Preset", "CheckpointTest", "get_preset", "train_preset"]
+__all__ = [
+    "PRESETS",
+    "CheckpointTest",
+    "EnvConfig",
+    "Preset",
+    "get_preset",
+    "train_preset",
+    "train_runs",
+]
 
 
 @dataclass(frozen=True)
@@ -33,12 +43,28 @@ class EnvConfig:
         """A new instance of the env."""
         return gym.make(self.id, render_mode=render_mode, **self.kwargs)
 
+    def make_vector(self, num_envs: int) -> gym.vector.VectorEnv:
+        """``num_envs`` copies as one of tabq's numpy vector envs (same-step autoreset):
+        a toy-text env from its transition table, Pendulum-v1 from its equations."""
+        env = self.make()
+        if hasattr(env.unwrapped, "P"):
+            return TabularVectorEnv(env, num_envs)
+        if self.id == "Pendulum-v1":
+            return PendulumVectorEnv(
+                num_envs, env.spec.max_episode_steps, g=self.kwargs.get("g", 10.0)
+            )
+        raise ValueError(
+            f"no numpy vector env for {self.id}: the batched engine supports toy-text envs "
+            "(with a transition table P) and Pendulum-v1"
+        )
+
     @classmethod
     def from_dict(cls, data: dict) -> EnvConfig:
         return cls(**data)
 
 
 TEST_KINDS = ("exact", "episodes", "blog")
+ENGINES = ("scalar", "batched")
 
 
 @dataclass(frozen=True)
@@ -56,7 +82,9 @@ class CheckpointTest:
             raise ValueError(f"test kind must be one of {TEST_KINDS} or None, got {self.kind!r}")
 
     def make(self, env: gym.Env, seed: int = TEST_SEED):
-        """The test as a callable ``q_table -> score`` on ``env`` (a separate instance)."""
+        """The test as a callable ``q_table -> score`` on ``env`` (a separate instance).
+
+        The exact test also scores a stack of tables at once (the batched engine's)."""
         if self.kind == "exact":
             return ExactTest(env)
         if self.kind == "episodes":
@@ -75,6 +103,16 @@ class Preset:
     env: EnvConfig
     learning: QLearningConfig
     test: CheckpointTest = field(default_factory=CheckpointTest)
+    engine: str = "scalar"
+    """"scalar" (the tutorial's loop, one env) or "batched" (numpy vector envs)."""
+    n_envs: int = 1
+    """sub-envs per run on the batched engine."""
+
+    def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        if self.engine == "scalar" and self.n_envs != 1:
+            raise ValueError(f"the scalar engine runs one env, got n_envs={self.n_envs}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -107,7 +145,8 @@ PRESETS: dict[str, Preset] = {
         Preset(
             name="frozenlake8x8",
             description="FrozenLake8x8-v1 slippery, 200-step limit: alpha 0.05, gamma 0.999, "
-            "1M steps, epsilon x0.99999 a step to 0.1, best checkpoint by exact test",
+            "1M steps, epsilon x0.99999 a step to 0.1, best checkpoint by exact test, "
+            "batched engine with 16 envs",
             env=EnvConfig("FrozenLake8x8-v1", {"is_slippery": True}, success_return=1.0),
             learning=QLearningConfig(
                 alpha=0.05,
@@ -117,6 +156,8 @@ PRESETS: dict[str, Preset] = {
                 callback_freq=10_000,
             ),
             test=CheckpointTest("exact"),
+            engine="batched",
+            n_envs=16,
         ),
     )
 }
@@ -137,14 +178,32 @@ def get_preset(name: str) -> Preset:
 def train_preset(
     preset: Preset, seed: int, n_steps: int | None = None, progress: bool = True
 ) -> TrainResult:
-    """Train ``preset`` with ``seed``, optionally for another number of environment steps.
+    """Train ``preset`` with ``seed`` on the engine it names, optionally for another number
+    of environment steps.
 
     The periodic test runs on its own instance of the env, seeded ``TEST_SEED + seed``:
     apart from training and from the held-out evaluation.
     """
-    learning = preset.learning
-    if n_steps is not None:
-        learning = dataclasses.replace(learning, n_steps=n_steps)
+    if preset.engine == "batched":
+        return train_runs(preset, [seed], n_steps, progress).run(0)
     env = preset.env.make()
     test = preset.test.make(preset.env.make(), seed=TEST_SEED + seed)
-    return q_learning(env, learning, seed=seed, callback=test, progress=progress)
+    return q_learning(env, _learning(preset, n_steps), seed=seed, callback=test, progress=progress)
+
+
+def train_runs(
+    preset: Preset, seeds: list[int], n_steps: int | None = None, progress: bool = True
+) -> BatchedResult:
+    """Train one independent run of ``preset`` per seed, all at once on the batched engine
+    (``preset.n_envs`` sub-envs per run)."""
+    vector_env = preset.env.make_vector(len(seeds) * preset.n_envs)
+    test = preset.test.make(preset.env.make(), seed=TEST_SEED + seeds[0])
+    return batched_q_learning(
+        vector_env, _learning(preset, n_steps), seeds=seeds, callback=test, progress=progress
+    )
+
+
+def _learning(preset: Preset, n_steps: int | None) -> QLearningConfig:
+    if n_steps is None:
+        return preset.learning
+    return dataclasses.replace(preset.learning, n_steps=n_steps)

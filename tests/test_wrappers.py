@@ -1,0 +1,173 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from tabq.vector_envs import PendulumVectorEnv
+from tabq.wrappers import (
+    BoxBins,
+    DiscreteActions,
+    DiscretizeBox,
+    VectorDiscreteActions,
+    VectorDiscretizeBox,
+    bin_indices,
+    gaussian_kernel_torques,
+)
+
+PENDULUM_BINS = BoxBins(low=[-1, -1, -8], high=[1, 1, 8], bins=(10, 10, 10))
+BOUNDS = [-8.0, -1.0, 1.0, 8.0, 0.0, np.nextafter(1.0, 0.0), np.nextafter(-1.0, 0.0)]
+finite_or_bound = st.one_of(
+    st.sampled_from(BOUNDS),
+    st.floats(-20, 20, allow_nan=False, allow_infinity=False),
+    st.floats(allow_nan=False, allow_infinity=False),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(arrays(np.float64, st.tuples(st.integers(1, 16), st.just(3)), elements=finite_or_bound))
+def test_batched_binning_equals_the_scalar_wrapper_on_any_finite_observation(observations):
+    env = DiscretizeBox(gym.make("Pendulum-v1"), bins=10)
+    one_by_one = [env.observation(obs) for obs in observations]
+    assert bin_indices(observations, env.box_bins).tolist() == one_by_one
+    assert all(0 <= index < 1_000 for index in one_by_one)
+
+
+@pytest.mark.parametrize(
+    "x, expected",
+    [(-1.0, 0), (-0.95, 0), (-0.75, 1), (0.0, 5), (0.99, 9), (1.0, 9), (7.5, 9), (-3.0, 0)],
+)
+def test_bins_follow_the_formula_and_the_upper_bound_is_the_last_bin(x, expected):
+    # floor((x + 1) / 2 * 10), clipped: the blog's int() gives 10 at x = 1, one past the end
+    bins = BoxBins(low=[-1.0], high=[1.0], bins=10)
+    assert int(bin_indices(np.array([x]), bins)) == expected
+
+
+def test_the_flat_index_puts_the_first_dimension_slowest():
+    obs = np.array([[-1.0, -1.0, -8.0], [-1.0, -1.0, 8.0], [1.0, -1.0, -8.0], [1.0, 1.0, 8.0]])
+    assert bin_indices(obs, PENDULUM_BINS).tolist() == [0, 9, 900, 999]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_our_bins_agree_with_gymnasiums_discretize_observation(seed):
+    gym_env = gym.wrappers.DiscretizeObservation(gym.make("Pendulum-v1"), bins=(10, 10, 10))
+    ours = DiscretizeBox(gym.make("Pendulum-v1"), bins=(10, 10, 10))
+    rng = np.random.default_rng(seed)
+    observations = rng.uniform([-1, -1, -8], [1, 1, 8], size=(2_000, 3)).astype(np.float32)
+    observations[:3] = [[-1, -1, -8], [1, 1, 8], [0, 0, 0]]
+    assert [ours.observation(o) for o in observations] == [
+        gym_env.observation(o) for o in observations
+    ]
+
+
+def test_nan_is_an_error_never_bin_zero():
+    with pytest.raises(ValueError, match="cannot bin an observation holding NaN"):
+        bin_indices(np.array([0.0, np.nan, 0.0]), PENDULUM_BINS)
+
+
+def test_bounds_can_be_overridden_per_dimension():
+    env = DiscretizeBox(
+        gym.make("Pendulum-v1"), bins=(2, 2, 4), low=[None, None, -4.0], high=[None, None, 4.0]
+    )
+    assert env.box_bins.low.tolist() == [-1, -1, -4] and env.box_bins.high.tolist() == [1, 1, 4]
+    assert env.observation(np.array([0.5, 0.5, 3.9])) == 3 * 4 // 4 * 4 + 3
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"bins": (0, 10, 10)}, ValueError, r"bins must be positive integers, got \(0, 10, 10\)"),
+        ({"bins": (10, 10)}, ValueError, r"one count per observation dimension \(3\), got 2"),
+        ({"bins": 2.5}, ValueError, "bins must be positive integers"),
+        ({"bins": 10, "low": [None, None, -np.inf]}, ValueError, "finite bounds"),
+    ],
+)
+def test_bad_bins_and_bounds_are_refused(kwargs, error, message):
+    with pytest.raises(error, match=message):
+        DiscretizeBox(gym.make("Pendulum-v1"), **kwargs)
+
+
+def test_infinite_bounds_need_an_override():
+    with pytest.raises(ValueError, match="finite bounds.*override the infinite ones"):
+        DiscretizeBox(gym.make("CartPole-v1"), bins=10)
+    env = DiscretizeBox(
+        gym.make("CartPole-v1"), bins=10, low=[None, -3, None, -3], high=[None, 3, None, 3]
+    )
+    assert env.observation_space == gym.spaces.Discrete(10_000)
+
+
+def test_a_non_box_observation_space_is_refused():
+    with pytest.raises(TypeError, match="binning needs a Box observation space, got Discrete"):
+        DiscretizeBox(gym.make("FrozenLake-v1"), bins=4)
+
+
+def test_the_blogs_eleven_torques():
+    # 2 * exp(-0.5 * (x / 0.5)^2) at x = 0, 0.25, 0.5, 0.75, 1, mirrored about zero
+    kernel = 2 * np.exp(-0.5 * (np.array([0, 0.25, 0.5, 0.75, 1.0]) / 0.5) ** 2)
+    expected = np.concatenate([-kernel, [0.0], kernel[::-1]])
+    np.testing.assert_allclose(gaussian_kernel_torques(11, sigma=0.5), expected)
+
+
+@pytest.mark.parametrize("n_torques", [2, 3, 8, 9, 21])
+def test_torque_sets_of_any_size_are_symmetric_and_odd_ones_hold_zero(n_torques):
+    torques = gaussian_kernel_torques(n_torques, sigma=0.4)
+    assert torques.shape == (n_torques,)
+    np.testing.assert_allclose(torques, -torques[::-1])
+    assert (0.0 in torques) == (n_torques % 2 == 1)
+    assert torques.max() == 2.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"n_torques": 1}, "at least 2 torques, got 1"),
+        ({"sigma": 0.0}, "sigma must be"),
+        ({"sigma": float("inf")}, "sigma must be a finite number > 0, got inf"),
+    ],
+)
+def test_bad_torque_sets_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gaussian_kernel_torques(**kwargs)
+
+
+def test_discrete_actions_plays_the_listed_torques():
+    env = DiscreteActions(gym.make("Pendulum-v1"), gaussian_kernel_torques(11))
+    assert env.action_space == gym.spaces.Discrete(11)
+    np.testing.assert_allclose(env.action(0), [-2.0])
+    np.testing.assert_allclose(env.action(5), [0.0])
+
+
+def test_discrete_actions_refuses_torques_outside_the_bounds_and_single_actions():
+    with pytest.raises(ValueError, match=r"actions \[3.0\] lie outside the env's action bounds"):
+        DiscreteActions(gym.make("Pendulum-v1"), [-2.0, 3.0])
+    with pytest.raises(ValueError, match="at least 2 actions, got 1"):
+        DiscreteActions(gym.make("Pendulum-v1"), [0.0])
+    with pytest.raises(TypeError, match="needs a Box action space"):
+        DiscreteActions(gym.make("FrozenLake-v1"), [0, 1])
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
+def test_wrapped_pendulum_passes_gymnasiums_env_checker():
+    env = DiscreteActions(
+        DiscretizeBox(gym.make("Pendulum-v1").unwrapped, bins=10), gaussian_kernel_torques(11)
+    )
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0, options={"x_init": 0.5})
+    assert isinstance(obs, int) and 0 <= obs < 1_000
+
+
+def test_vector_wrappers_bin_observations_and_final_observations():
+    envs = VectorDiscreteActions(
+        VectorDiscretizeBox(PendulumVectorEnv(4), bins=10), gaussian_kernel_torques(11)
+    )
+    assert envs.single_observation_space == gym.spaces.Discrete(1_000)
+    assert envs.single_action_space == gym.spaces.Discrete(11)
+    obs, _ = envs.reset(seed=0)
+    raw = envs.env.env
+    np.testing.assert_array_equal(obs, bin_indices(raw._observations(), envs.env.box_bins))
+    for _ in range(200):
+        obs, _, _, truncated, infos = envs.step(np.full(4, 10))
+    assert truncated.all() and infos["final_obs"].dtype == np.int64
+    assert np.all((0 <= infos["final_obs"]) & (infos["final_obs"] < 1_000))
