@@ -4,6 +4,7 @@ The package behind the tutorial series: one module per concept, re-exported here
 """
 
 from tabq import plots
+from tabq.batched import BatchedResult, batched_q_learning, sub_env_seeds
 from tabq.evaluation import (
     EVALUATION_SEED,
     TEST_SEED,
@@ -36,10 +37,33 @@ from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
 from tabq.presets import PRESETS, CheckpointTest, EnvConfig, Preset, get_preset, train_preset
 from tabq.recording import record_frames, record_gif, write_gif
 from tabq.runs import Run, load_run, save_run
+from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
+from tabq.wrappers import (
+    BoxBins,
+    DiscreteActions,
+    DiscretizeBox,
+    VectorDiscreteActions,
+    VectorDiscretizeBox,
+    bin_indices,
+    gaussian_kernel_torques,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "BatchedResult",
+    "BoxBins",
+    "DiscreteActions",
+    "DiscretizeBox",
+    "PendulumVectorEnv",
+    "TabularVectorEnv",
+    "VectorDiscreteActions",
+    "VectorDiscretizeBox",
+    "batched_q_learning",
+    "bin_indices",
+    "gaussian_kernel_torques",
+    "sub_env_seeds",
+    "train_runs",
     "EVALUATION_SEED",
     "PRESETS",
     "TEST_SEED",

@@ -39,9 +39,15 @@ def greedy_action(q_values: np.ndarray, rng: np.random.Generator | np.ndarray) -
         The chosen actions, shape ``q_values.shape[:-1]`` (a 0-d array for one row).
     """
     random_keys = rng.random(q_values.shape) if isinstance(rng, np.random.Generator) else rng
-    # lexsort orders by its last key first: by Q-value, then by the random key among equal
-    # Q-values. The last position holds a maximizer, each tied one with equal chance.
-    return np.lexsort((random_keys, q_values), axis=-1)[..., -1]
+    # Both lines below pick the maximizer with the largest random key, so each tied action
+    # wins with equal chance; one row is faster by lexsort, a batch by a masked argmax.
+    if q_values.ndim == 1:
+        # lexsort orders by its last key first (Q), then by the random key: the last
+        # position holds the maximizer with the largest key
+        return np.lexsort((random_keys, q_values))[-1]
+    # maximizers score 1 + key in [1, 2), the others key in [0, 1)
+    is_max = q_values == q_values.max(axis=-1, keepdims=True)
+    return np.argmax(is_max + random_keys, axis=-1)
 
 
 def epsilon_greedy_action(q_values: np.ndarray, epsilon: float, uniforms: np.ndarray) -> np.ndarray:

@@ -221,8 +221,11 @@ class PendulumVectorEnv(_SameStepVectorEnv):
         return -self._init_high + 2.0 * self._init_high * uniforms
 
     def _observations(self) -> np.ndarray:
-        theta, theta_dot = self.states[:, 0], self.states[:, 1]
-        return np.stack([np.cos(theta), np.sin(theta), theta_dot], axis=1).astype(np.float32)
+        observations = np.empty((self.num_envs, 3), dtype=np.float32)
+        observations[:, 0] = np.cos(self.states[:, 0])
+        observations[:, 1] = np.sin(self.states[:, 0])
+        observations[:, 2] = self.states[:, 1]
+        return observations
 
     def reset(self, *, seed=None, options=None):
         """Options as gymnasium's: ``x_init`` (theta bound) and ``y_init`` (theta_dot bound)."""
@@ -246,7 +249,8 @@ class PendulumVectorEnv(_SameStepVectorEnv):
         angular_acceleration = 3 * g / (2 * length) * np.sin(theta) + 3.0 / (m * length**2) * u
         new_theta_dot = theta_dot + angular_acceleration * dt
         new_theta_dot = np.clip(new_theta_dot, -self.max_speed, self.max_speed)
-        self.states = np.stack([theta + new_theta_dot * dt, new_theta_dot], axis=1)
+        self.states[:, 0] = theta + new_theta_dot * dt
+        self.states[:, 1] = new_theta_dot
 
         terminations = np.zeros(self.num_envs, dtype=bool)
         truncations = self._truncations(terminations)

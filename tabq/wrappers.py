@@ -79,6 +79,8 @@ class BoxBins:
         self.bins = tuple(int(n) for n in bins_tuple)
         self._scale = np.array(self.bins) / (self.high - self.low)
         self._last = np.array(self.bins) - 1
+        # flat = sum_d index_d * stride_d, the first dimension varying slowest
+        self._strides = np.cumprod((self.bins[1:] + (1,))[::-1])[::-1].astype(np.int64)
 
     @property
     def n_states(self) -> int:
@@ -97,14 +99,12 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
     Raises:
         ValueError: if an observation holds NaN (it has no bin; it is not bin 0).
     """
-    obs = np.asarray(obs, dtype=np.float64)
-    if np.isnan(obs).any():
-        raise ValueError(f"cannot bin an observation holding NaN: {obs}")
     # clip into the box first (no overflow for huge values), then the upper bound itself
     # into the last bin
     index = np.floor((np.clip(obs, bins.low, bins.high) - bins.low) * bins._scale)
-    index = np.minimum(index, bins._last).astype(np.int64)
-    return np.ravel_multi_index(tuple(np.moveaxis(index, -1, 0)), bins.bins)
+    if np.isnan(index).any():
+        raise ValueError(f"cannot bin an observation holding NaN: {obs}")
+    return np.minimum(index, bins._last).astype(np.int64) @ bins._strides
 
 
 def _box_bins(space: gym.Space, bins, low=None, high=None) -> BoxBins:
@@ -178,9 +178,12 @@ class VectorDiscretizeBox(gym.vector.VectorWrapper):
 
     def step(self, actions):
         obs, rewards, terminations, truncations, infos = self.env.step(actions)
+        obs = bin_indices(obs, self.box_bins)
         if "final_obs" in infos:
-            infos = {**infos, "final_obs": bin_indices(infos["final_obs"], self.box_bins)}
-        return bin_indices(obs, self.box_bins), rewards, terminations, truncations, infos
+            ended = infos["_final_obs"]
+            final_obs = bin_indices(infos["final_obs"], self.box_bins) if ended.any() else obs
+            infos = {**infos, "final_obs": final_obs}
+        return obs, rewards, terminations, truncations, infos
 
 
 def _action_table(space: gym.Space, actions) -> np.ndarray:

@@ -102,3 +102,12 @@ def test_the_blogs_schedule_reaches_its_floor_after_46051_steps():
 def test_bad_schedules_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ExponentialDecay(**kwargs)
+
+
+def test_one_row_and_a_batch_pick_the_same_tied_action_for_the_same_keys(rng):
+    # greedy_action computes one row by lexsort and a batch by a masked argmax: same answer
+    q_values = rng.integers(0, 3, size=(500, 6)).astype(float)  # many ties
+    keys = rng.random((500, 6))
+    batch = greedy_action(q_values, keys)
+    rows = [int(greedy_action(q_values[i], keys[i])) for i in range(500)]
+    assert batch.tolist() == rows
