@@ -11,10 +11,12 @@ from tabq.evaluation import (
     BlogTest,
     EpisodeTest,
     ExactTest,
+    VectorEpisodeTest,
     greedy_episode,
     greedy_returns,
     keep_best,
     success_rate,
+    vector_greedy_returns,
 )
 from tabq.learner import (
     QLearningConfig,
@@ -34,16 +36,28 @@ from tabq.planning import (
     value_iteration,
 )
 from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
-from tabq.presets import PRESETS, CheckpointTest, EnvConfig, Preset, get_preset, train_preset
+from tabq.presets import (
+    PRESETS,
+    CheckpointTest,
+    EnvConfig,
+    Preset,
+    get_preset,
+    held_out_returns,
+    train_preset,
+    train_runs,
+)
 from tabq.recording import record_frames, record_gif, write_gif
 from tabq.runs import Run, load_run, save_run
 from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
+    AngleFeatures,
     BoxBins,
     DiscreteActions,
     DiscretizeBox,
+    VectorAngleFeatures,
     VectorDiscreteActions,
     VectorDiscretizeBox,
+    angle_features,
     bin_indices,
     gaussian_kernel_torques,
 )
@@ -51,6 +65,12 @@ from tabq.wrappers import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "held_out_returns",
+    "AngleFeatures",
+    "VectorAngleFeatures",
+    "VectorEpisodeTest",
+    "angle_features",
+    "vector_greedy_returns",
     "BatchedResult",
     "BoxBins",
     "DiscreteActions",

@@ -104,14 +104,22 @@ def sub_env_seeds(seeds: Sequence[int], envs_per_run: int) -> list[int]:
     ]
 
 
-def _mean_target_update(q_tables, runs, obs, actions, targets, alpha) -> None:
-    """Apply one batch of updates in place, each visited (run, s, a) towards its mean target."""
+def _mean_target_update(q_tables, runs, obs, actions, targets, alpha, scratch) -> None:
+    """Apply one batch of updates in place, each visited (run, s, a) towards its mean target.
+
+    ``scratch`` is a pair of zero arrays shaped like ``q_tables.ravel()`` (target sums and
+    counts); they are used without sorting and left zero again.
+    """
     _, n_states, n_actions = q_tables.shape
+    target_sums, counts = scratch
     pairs = (runs * n_states + obs) * n_actions + actions
-    unique_pairs, which_pair, counts = np.unique(pairs, return_inverse=True, return_counts=True)
-    mean_targets = np.bincount(which_pair, weights=targets) / counts
+    np.add.at(target_sums, pairs, targets)
+    np.add.at(counts, pairs, 1.0)
     flat_q = q_tables.reshape(-1)
-    flat_q[unique_pairs] = td_update(flat_q[unique_pairs], mean_targets, alpha)
+    # a pair listed k times gets the same value k times: one move, to the mean target
+    flat_q[pairs] = td_update(flat_q[pairs], target_sums[pairs] / counts[pairs], alpha)
+    target_sums[pairs] = 0.0
+    counts[pairs] = 0.0
 
 
 def batched_q_learning(
@@ -162,6 +170,7 @@ def batched_q_learning(
     runs = np.repeat(np.arange(n_runs), envs_per_run)
     q_tables = np.zeros((n_runs, n_states, n_actions))
     best_q_tables, best_scores = q_tables.copy(), np.full(n_runs, -np.inf)
+    scratch = (np.zeros(q_tables.size), np.zeros(q_tables.size))
     exploration = UniformBlocks(
         [np.random.default_rng(seed) for seed in seeds], (envs_per_run, n_actions + 2)
     )
@@ -184,7 +193,7 @@ def batched_q_learning(
         last_obs = np.where(done, infos["final_obs"], next_obs) if done.any() else next_obs
         ends_bootstrap = terminated | truncated if config.truncation_is_terminal else terminated
         targets = td_target(rewards, q_tables[runs, last_obs].max(axis=1), ends_bootstrap, gamma)
-        _mean_target_update(q_tables, runs, obs, actions, targets, alpha)
+        _mean_target_update(q_tables, runs, obs, actions, targets, alpha, scratch)
 
         episode_return += rewards
         episode_length += 1

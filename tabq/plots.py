@@ -5,7 +5,15 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["plot_epsilon_schedule", "plot_frozenlake_policy", "plot_learning_curve"]
+__all__ = [
+    "plot_epsilon_schedule",
+    "plot_frozenlake_policy",
+    "plot_gaussian_kernel",
+    "plot_learning_curve",
+    "plot_pendulum_map",
+    "plot_torque_set",
+    "rolling_mean",
+]
 
 FROZENLAKE_ARROWS = {0: (-1, 0), 1: (0, -1), 2: (1, 0), 3: (0, 1)}
 """FrozenLake's actions as (dx, dy) on the map drawn with row 0 at the top:
@@ -110,6 +118,79 @@ def plot_frozenlake_policy(
             ax.text(col - 0.35, row - 0.3, "S", color="white", fontsize=9)
     ax.set_xticks([])
     ax.set_yticks([])
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_gaussian_kernel(
+    sigmas=(0.2, 0.4, 0.6),
+    amplitude: float = 2.0,
+    mu: float = 0.0,
+    n_points: int = 20,
+    ax: plt.Axes | None = None,
+) -> plt.Axes:
+    """The blog's kernel ``amplitude * exp(-0.5 * ((x - mu) / sigma)^2)`` on x in [-1, 1]
+    (``n_points`` points, as the blog's figure), one curve per sigma."""
+    ax = _axes(ax)
+    x = np.linspace(-1.0, 1.0, n_points)
+    for sigma in sigmas:
+        ax.plot(
+            x,
+            amplitude * np.exp(-0.5 * ((x - mu) / sigma) ** 2),
+            "o-",
+            ms=3,
+            label=f"sigma = {sigma}",
+        )
+    ax.set_xlabel("x")
+    ax.set_ylabel("kernel value")
+    ax.legend()
+    return ax
+
+
+def plot_torque_set(
+    torques, ax: plt.Axes | None = None, label: str | None = None, y: float = 0.0
+) -> plt.Axes:
+    """A torque set as points on the torque axis (one row per call, at height ``y``)."""
+    ax = _axes(ax)
+    torques = np.asarray(torques)
+    ax.plot(torques, np.full(len(torques), y), "o", label=label)
+    ax.axvline(0.0, color="grey", lw=0.5)
+    ax.set_xlabel("torque")
+    ax.set_yticks([])
+    return ax
+
+
+def plot_pendulum_map(
+    values: np.ndarray,
+    bins: tuple[int, int],
+    ax: plt.Axes | None = None,
+    title: str | None = None,
+    label: str = "",
+    cmap: str = "viridis",
+    **imshow_kwargs,
+) -> plt.Axes:
+    """One value per (angle, velocity) bin, as an image over the plane.
+
+    Args:
+        values: flat per-state values, shape (n_angle_bins * n_velocity_bins,), in the
+            order of :class:`tabq.wrappers.BoxBins` (angle varies slowest): a greedy torque
+            ``torques[q_table.argmax(1)]``, a state value ``q_table.max(1)``, a visit count.
+        bins: (n_angle_bins, n_velocity_bins).
+    """
+    ax = _axes(ax)
+    grid = np.asarray(values, dtype=float).reshape(bins).T  # rows: velocity, columns: angle
+    image = ax.imshow(
+        grid,
+        origin="lower",
+        aspect="auto",
+        cmap=cmap,
+        extent=(-np.pi, np.pi, -8.0, 8.0),
+        **imshow_kwargs,
+    )
+    plt.colorbar(image, ax=ax, label=label)
+    ax.set_xlabel("angle theta (0 = upright)")
+    ax.set_ylabel("angular velocity")
     if title:
         ax.set_title(title)
     return ax

@@ -1,7 +1,7 @@
-"""Named configurations: an env, how to test it during training, and the hyperparameters.
+"""Named configurations: an env and its wrappers, the periodic test, the hyperparameters.
 
->>> [preset.name for preset in PRESETS.values()]
-['frozenlake', 'frozenlake8x8']
+>>> list(PRESETS)
+['frozenlake', 'frozenlake8x8', 'pendulum-blog', 'pendulum']
 """
 
 from __future__ import annotations
@@ -10,12 +10,30 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import gymnasium as gym
+import numpy as np
 
 from tabq.batched import BatchedResult, batched_q_learning
-from tabq.evaluation import TEST_SEED, BlogTest, EpisodeTest, ExactTest
+from tabq.evaluation import (
+    EVALUATION_SEED,
+    TEST_SEED,
+    BlogTest,
+    EpisodeTest,
+    ExactTest,
+    VectorEpisodeTest,
+    vector_greedy_returns,
+)
 from tabq.learner import QLearningConfig, TrainResult, q_learning
 from tabq.policy import ExponentialDecay
 from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
+from tabq.wrappers import (
+    AngleFeatures,
+    DiscreteActions,
+    DiscretizeBox,
+    VectorAngleFeatures,
+    VectorDiscreteActions,
+    VectorDiscretizeBox,
+    gaussian_kernel_torques,
+)
 
 __all__ = [
     "PRESETS",
@@ -23,6 +41,7 @@ __all__ = [
     "EnvConfig",
     "Preset",
     "get_preset",
+    "held_out_returns",
     "train_preset",
     "train_runs",
 ]
@@ -30,7 +49,8 @@ __all__ = [
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """How to build the env: ``gymnasium.make(id, **kwargs)``."""
+    """How to build the env: ``gymnasium.make(id, **kwargs)``, then the wrappers, in order:
+    angle features, observation bins, a discrete action set."""
 
     id: str
     """the registered gymnasium id, e.g. "FrozenLake-v1"."""
@@ -38,29 +58,61 @@ class EnvConfig:
     """keyword arguments of ``gymnasium.make`` (map_name, is_slippery, max_episode_steps)."""
     success_return: float | None = None
     """an episode whose return reaches this succeeded (1.0 on FrozenLake); None: no notion."""
+    angle_features: bool = False
+    """Pendulum: observe (angle, velocity) instead of (cos, sin, velocity)."""
+    bins: tuple[int, ...] | None = None
+    """bins per observation dimension (:class:`tabq.wrappers.DiscretizeBox`), or None."""
+    bins_low: tuple[float | None, ...] | None = None
+    """per-dimension lower bounds overriding the space's (None entries keep it)."""
+    bins_high: tuple[float | None, ...] | None = None
+    """per-dimension upper bounds overriding the space's."""
+    extra_top_bin: bool = False
+    """reproduce the blog's off-by-one: an extra bin per dimension for ``x = high``."""
+    actions: tuple[float, ...] | None = None
+    """a discrete action set (:class:`tabq.wrappers.DiscreteActions`): Pendulum's torques."""
 
     def make(self, render_mode: str | None = None) -> gym.Env:
-        """A new instance of the env."""
-        return gym.make(self.id, render_mode=render_mode, **self.kwargs)
+        """A new instance of the env, wrapped."""
+        env = gym.make(self.id, render_mode=render_mode, **self.kwargs)
+        if self.angle_features:
+            env = AngleFeatures(env)
+        if self.bins is not None:
+            env = DiscretizeBox(env, self.bins, self.bins_low, self.bins_high, self.extra_top_bin)
+        if self.actions is not None:
+            env = DiscreteActions(env, self.actions)
+        return env
 
     def make_vector(self, num_envs: int) -> gym.vector.VectorEnv:
-        """``num_envs`` copies as one of tabq's numpy vector envs (same-step autoreset):
-        a toy-text env from its transition table, Pendulum-v1 from its equations."""
-        env = self.make()
+        """``num_envs`` copies as one of tabq's numpy vector envs (same-step autoreset), with
+        the same wrappers: a toy-text env from its transition table, Pendulum-v1 from its
+        equations."""
+        env = gym.make(self.id, **self.kwargs)
         if hasattr(env.unwrapped, "P"):
-            return TabularVectorEnv(env, num_envs)
-        if self.id == "Pendulum-v1":
-            return PendulumVectorEnv(
+            vector_env = TabularVectorEnv(env, num_envs)
+        elif self.id == "Pendulum-v1":
+            vector_env = PendulumVectorEnv(
                 num_envs, env.spec.max_episode_steps, g=self.kwargs.get("g", 10.0)
             )
-        raise ValueError(
-            f"no numpy vector env for {self.id}: the batched engine supports toy-text envs "
-            "(with a transition table P) and Pendulum-v1"
-        )
+        else:
+            raise ValueError(
+                f"no numpy vector env for {self.id}: the batched engine supports toy-text envs "
+                "(with a transition table P) and Pendulum-v1"
+            )
+        if self.angle_features:
+            vector_env = VectorAngleFeatures(vector_env)
+        if self.bins is not None:
+            vector_env = VectorDiscretizeBox(
+                vector_env, self.bins, self.bins_low, self.bins_high, self.extra_top_bin
+            )
+        if self.actions is not None:
+            vector_env = VectorDiscreteActions(vector_env, self.actions)
+        return vector_env
 
     @classmethod
     def from_dict(cls, data: dict) -> EnvConfig:
-        return cls(**data)
+        """The inverse of ``dataclasses.asdict`` (JSON turns tuples into lists)."""
+        tuples = ("bins", "bins_low", "bins_high", "actions")
+        return cls(**{k: tuple(v) if k in tuples and v is not None else v for k, v in data.items()})
 
 
 TEST_KINDS = ("exact", "episodes", "blog")
@@ -81,16 +133,21 @@ class CheckpointTest:
         if self.kind is not None and self.kind not in TEST_KINDS:
             raise ValueError(f"test kind must be one of {TEST_KINDS} or None, got {self.kind!r}")
 
-    def make(self, env: gym.Env, seed: int = TEST_SEED):
-        """The test as a callable ``q_table -> score`` on ``env`` (a separate instance).
+    def make(self, env: EnvConfig, seed: int = TEST_SEED, n_runs: int | None = None):
+        """The test as a callable ``q_table -> score``, on its own instance of the env.
 
-        The exact test also scores a stack of tables at once (the batched engine's)."""
+        With ``n_runs`` (the batched engine), a callable ``q_tables -> scores`` instead.
+        """
         if self.kind == "exact":
-            return ExactTest(env)
+            return ExactTest(env.make())
+        if self.kind == "episodes" and n_runs is not None:
+            return VectorEpisodeTest(env.make_vector(n_runs * self.length), n_runs, seed)
         if self.kind == "episodes":
-            return EpisodeTest(env, n_episodes=self.length, seed=seed)
+            return EpisodeTest(env.make(), n_episodes=self.length, seed=seed)
+        if self.kind == "blog" and n_runs is None:
+            return BlogTest(env.make(), n_steps=self.length, seed=seed)
         if self.kind == "blog":
-            return BlogTest(env, n_steps=self.length, seed=seed)
+            raise ValueError("the blog's test runs on the scalar engine only")
         return None
 
 
@@ -122,6 +179,9 @@ def learning_config_from_dict(data: dict) -> QLearningConfig:
     """The inverse of ``dataclasses.asdict`` for a :class:`QLearningConfig`."""
     return QLearningConfig(**{**data, "epsilon": ExponentialDecay(**data["epsilon"])})
 
+
+BLOG_TORQUES = tuple(gaussian_kernel_torques(11, sigma=0.5).round(6).tolist())
+"""The blog's 11 Gaussian-kernel torques (sigma 0.5), in [-2, 2]."""
 
 PRESETS: dict[str, Preset] = {
     preset.name: preset
@@ -159,6 +219,46 @@ PRESETS: dict[str, Preset] = {
             engine="batched",
             n_envs=16,
         ),
+        Preset(
+            name="pendulum-blog",
+            description="Pendulum-v1 as the blog published it: cos/sin/velocity in 10x10x10 "
+            "bins (its off-by-one bin included), 11 kernel torques, alpha 0.2, gamma 0.99, "
+            "1M steps, truncation as terminal, its 1,000-step test",
+            env=EnvConfig(
+                "Pendulum-v1", bins=(10, 10, 10), extra_top_bin=True, actions=BLOG_TORQUES
+            ),
+            learning=QLearningConfig(
+                alpha=0.2,
+                gamma=0.99,
+                n_steps=1_000_000,
+                epsilon=ExponentialDecay(1.0, 0.99995, 0.1),
+                truncation_is_terminal=True,
+                callback_freq=5_000,
+            ),
+            test=CheckpointTest("blog", length=1_000),
+        ),
+        Preset(
+            name="pendulum",
+            description="Pendulum-v1 tuned: angle/velocity in 51x41 bins, 9 kernel torques, "
+            "alpha 0.2, gamma 0.99, epsilon x0.9999995 a step to 0.05, 20M steps on the "
+            "batched engine (1,024 envs), bootstrapping on truncation",
+            env=EnvConfig(
+                "Pendulum-v1",
+                angle_features=True,
+                bins=(51, 41),
+                actions=tuple(gaussian_kernel_torques(9, sigma=0.5).round(6).tolist()),
+            ),
+            learning=QLearningConfig(
+                alpha=0.2,
+                gamma=0.99,
+                n_steps=20_480_000,
+                epsilon=ExponentialDecay(1.0, 0.9999995, 0.05),
+                callback_freq=2_048_000,
+            ),
+            test=CheckpointTest("episodes", length=500),
+            engine="batched",
+            n_envs=1024,
+        ),
     )
 }
 """Every preset by name."""
@@ -186,24 +286,45 @@ def train_preset(
     """
     if preset.engine == "batched":
         return train_runs(preset, [seed], n_steps, progress).run(0)
-    env = preset.env.make()
-    test = preset.test.make(preset.env.make(), seed=TEST_SEED + seed)
-    return q_learning(env, _learning(preset, n_steps), seed=seed, callback=test, progress=progress)
+    test = preset.test.make(preset.env, seed=TEST_SEED + seed)
+    return q_learning(
+        preset.env.make(), _learning(preset, n_steps), seed=seed, callback=test, progress=progress
+    )
 
 
 def train_runs(
-    preset: Preset, seeds: list[int], n_steps: int | None = None, progress: bool = True
+    preset: Preset,
+    seeds: list[int],
+    n_steps: int | None = None,
+    progress: bool = True,
+    **changes,
 ) -> BatchedResult:
     """Train one independent run of ``preset`` per seed, all at once on the batched engine
-    (``preset.n_envs`` sub-envs per run)."""
+    (``preset.n_envs`` sub-envs per run, whatever engine the preset names).
+
+    ``changes`` replace fields of the preset's learning config (``alpha=0.05``, ...), for
+    experiments that vary one thing at a time.
+    """
     vector_env = preset.env.make_vector(len(seeds) * preset.n_envs)
-    test = preset.test.make(preset.env.make(), seed=TEST_SEED + seeds[0])
-    return batched_q_learning(
-        vector_env, _learning(preset, n_steps), seeds=seeds, callback=test, progress=progress
-    )
+    test = preset.test.make(preset.env, seed=TEST_SEED + seeds[0], n_runs=len(seeds))
+    learning = dataclasses.replace(_learning(preset, n_steps), **changes)
+    return batched_q_learning(vector_env, learning, seeds=seeds, callback=test, progress=progress)
 
 
 def _learning(preset: Preset, n_steps: int | None) -> QLearningConfig:
     if n_steps is None:
         return preset.learning
     return dataclasses.replace(preset.learning, n_steps=n_steps)
+
+
+def held_out_returns(
+    env: EnvConfig, q_tables: np.ndarray, n_episodes: int = 500, seed: int = EVALUATION_SEED
+) -> np.ndarray:
+    """Greedy returns of each stacked Q-table on ``n_episodes`` fresh episodes, shape
+    (R, n_episodes): all at once on tabq's vector env (which reproduces gymnasium's, see
+    the tests), every table on the same episodes, seeds ``seed .. seed + n_episodes - 1``."""
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+    stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
+    returns = vector_greedy_returns(env.make_vector(len(stacked) * n_episodes), stacked, seed)
+    return returns if q_tables.ndim == 3 else returns[0]

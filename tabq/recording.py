@@ -15,9 +15,14 @@ __all__ = ["record_frames", "record_gif", "write_gif"]
 
 
 def record_frames(
-    env: gym.Env, q_table: np.ndarray, n_episodes: int = 3, seed: int = EVALUATION_SEED
+    env: gym.Env,
+    q_table: np.ndarray,
+    n_episodes: int = 3,
+    seed: int = EVALUATION_SEED,
+    downsample: int = 1,
 ) -> list[np.ndarray]:
-    """Render ``n_episodes`` greedy episodes; returns their frames, (height, width, 3) uint8.
+    """Render ``n_episodes`` greedy episodes; returns their frames, (height, width, 3) uint8,
+    keeping every ``downsample``-th pixel in each direction (2 quarters the file).
 
     Raises:
         ValueError: if the env does not render ``rgb_array`` frames, or ``n_episodes < 1``.
@@ -28,6 +33,8 @@ def record_frames(
         )
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+    if downsample < 1:
+        raise ValueError(f"downsample must be >= 1, got {downsample}")
     rng = np.random.default_rng(seed)
     frames: list[np.ndarray] = []
     obs, _ = env.reset(seed=seed)
@@ -35,7 +42,7 @@ def record_frames(
         if episode > 0:
             obs, _ = env.reset()
         greedy_episode(env, q_table, obs, rng, frames)
-    return frames
+    return [frame[::downsample, ::downsample] for frame in frames]
 
 
 def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: float = 100) -> Path:
@@ -61,6 +68,7 @@ def record_gif(
     n_episodes: int = 3,
     seed: int = EVALUATION_SEED,
     frame_duration_ms: float = 100,
+    downsample: int = 1,
 ) -> int:
     """Record greedy episodes of ``q_table`` on ``env`` to a GIF at ``path``.
 
@@ -74,6 +82,6 @@ def record_gif(
         (an agent pushing against a wall) into one that is shown longer, so the file may
         hold fewer.
     """
-    frames = record_frames(env, q_table, n_episodes, seed)
+    frames = record_frames(env, q_table, n_episodes, seed, downsample)
     write_gif(frames, path, frame_duration_ms)
     return len(frames)

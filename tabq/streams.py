@@ -39,15 +39,15 @@ class UniformBlocks:
         self.shape = tuple(shape)
         per_step = len(self.generators) * int(np.prod(self.shape, dtype=int))
         self.block_steps = max(1, NUMBERS_PER_BLOCK // max(per_step, 1))
-        self._block = np.empty((0, len(self.generators), *self.shape))
-        self._position = 0
+        # stream-major, so that each generator fills its own contiguous slice in place
+        self._block = np.empty((len(self.generators), self.block_steps, *self.shape))
+        self._position = self.block_steps
 
     def next(self) -> np.ndarray:
         """The next step's uniforms, shape (n_streams, *shape)."""
-        if self._position == len(self._block):
-            self._block = np.stack(
-                [g.random((self.block_steps, *self.shape)) for g in self.generators], axis=1
-            )
+        if self._position == self.block_steps:
+            for generator, stream_block in zip(self.generators, self._block, strict=True):
+                generator.random(out=stream_block)
             self._position = 0
         self._position += 1
-        return self._block[self._position - 1]
+        return self._block[:, self._position - 1]

@@ -13,11 +13,15 @@ import gymnasium as gym
 import numpy as np
 
 __all__ = [
+    "AngleFeatures",
     "BoxBins",
     "DiscreteActions",
     "DiscretizeBox",
+    "SameStepObservationWrapper",
+    "VectorAngleFeatures",
     "VectorDiscreteActions",
     "VectorDiscretizeBox",
+    "angle_features",
     "bin_indices",
     "gaussian_kernel_torques",
 ]
@@ -30,8 +34,11 @@ class BoxBins:
         flat    = ravel_multi_index(index, bins)        (the first dimension varies slowest)
 
     The clip maps everything below ``low`` to the first bin and everything from ``high`` up
-    to the last, ``high`` itself included (the blog's formula without the clip sends
-    ``x = high`` to bin ``n``, one past the end).
+    to the last, ``high`` itself included. The blog's formula has no clip and sends
+    ``x = high`` to bin ``n``, one past the end: its Q-table grows an (n + 1)-th bin per
+    dimension that only the exact upper bound reaches (a pendulum at full speed, 8, or at
+    cos = 1). ``extra_top_bin=True`` reproduces that: ``n + 1`` bins per dimension, the last
+    one for ``x >= high``.
 
     >>> bins = BoxBins(low=[-1.0, -8.0], high=[1.0, 8.0], bins=(10, 4))
     >>> bins.n_states
@@ -42,13 +49,14 @@ class BoxBins:
     Args:
         low, high: finite bounds, one per dimension.
         bins: bins per dimension, positive integers (an int means the same for all).
+        extra_top_bin: reproduce the blog's off-by-one (see above).
 
     Raises:
         ValueError: if a bound is not finite, ``low >= high``, or the bins are not positive
             integers matching the number of dimensions.
     """
 
-    def __init__(self, low, high, bins: int | Sequence[int]):
+    def __init__(self, low, high, bins: int | Sequence[int], extra_top_bin: bool = False):
         self.low = np.asarray(low, dtype=np.float64).ravel()
         self.high = np.asarray(high, dtype=np.float64).ravel()
         if self.low.shape != self.high.shape:
@@ -76,8 +84,9 @@ class BoxBins:
                 f"bins must give one count per observation dimension ({n_dims}), "
                 f"got {len(bins_tuple)}: {bins_tuple}"
             )
-        self.bins = tuple(int(n) for n in bins_tuple)
-        self._scale = np.array(self.bins) / (self.high - self.low)
+        self.extra_top_bin = bool(extra_top_bin)
+        self.bins = tuple(int(n) + self.extra_top_bin for n in bins_tuple)
+        self._scale = np.array(bins_tuple, dtype=np.float64) / (self.high - self.low)
         self._last = np.array(self.bins) - 1
         # flat = sum_d index_d * stride_d, the first dimension varying slowest
         self._strides = np.cumprod((self.bins[1:] + (1,))[::-1])[::-1].astype(np.int64)
@@ -107,7 +116,7 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
     return np.minimum(index, bins._last).astype(np.int64) @ bins._strides
 
 
-def _box_bins(space: gym.Space, bins, low=None, high=None) -> BoxBins:
+def _box_bins(space: gym.Space, bins, low=None, high=None, extra_top_bin=False) -> BoxBins:
     """Bins over a Box space, its bounds overridden where ``low``/``high`` give a number."""
     if not isinstance(space, gym.spaces.Box):
         raise TypeError(f"binning needs a Box observation space, got {space}")
@@ -122,7 +131,7 @@ def _box_bins(space: gym.Space, bins, low=None, high=None) -> BoxBins:
                 if value is not None:
                     bound[d] = float(value)
         bounds.append(bound)
-    return BoxBins(bounds[0], bounds[1], bins)
+    return BoxBins(bounds[0], bounds[1], bins, extra_top_bin)
 
 
 class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
@@ -144,11 +153,21 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         env: an env with a Box observation space.
         bins: bins per dimension (an int: the same for every dimension).
         low, high: optional per-dimension bounds; None (or a None entry) keeps the space's.
+        extra_top_bin: reproduce the blog's off-by-one bin (see :class:`BoxBins`).
     """
 
-    def __init__(self, env: gym.Env, bins: int | Sequence[int], low=None, high=None):
-        self.box_bins = _box_bins(env.observation_space, bins, low, high)
-        gym.utils.RecordConstructorArgs.__init__(self, bins=bins, low=low, high=high)
+    def __init__(
+        self,
+        env: gym.Env,
+        bins: int | Sequence[int],
+        low=None,
+        high=None,
+        extra_top_bin: bool = False,
+    ):
+        self.box_bins = _box_bins(env.observation_space, bins, low, high, extra_top_bin)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, bins=bins, low=low, high=high, extra_top_bin=extra_top_bin
+        )
         gym.ObservationWrapper.__init__(self, env)
         self.observation_space = gym.spaces.Discrete(self.box_bins.n_states)
 
@@ -156,34 +175,110 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return int(bin_indices(observation, self.box_bins))
 
 
-class VectorDiscretizeBox(gym.vector.VectorWrapper):
-    """:class:`DiscretizeBox` for a vector env: a whole batch binned in one call.
+class SameStepObservationWrapper(gym.vector.VectorWrapper):
+    """A vector observation wrapper for same-step autoreset: ``observations`` transforms the
+    batch of observations and, where an episode ended, ``info["final_obs"]`` too.
 
-    With same-step autoreset the observations that ended an episode, ``info["final_obs"]``,
-    are binned too. (gymnasium's ``VectorObservationWrapper`` refuses same-step autoreset,
-    hence a plain ``VectorWrapper``.)
+    (gymnasium's ``VectorObservationWrapper`` refuses same-step autoreset.)
     """
 
-    def __init__(self, env: gym.vector.VectorEnv, bins: int | Sequence[int], low=None, high=None):
-        self.box_bins = _box_bins(env.single_observation_space, bins, low, high)
+    def observations(self, observations: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def reset(self, *, seed=None, options=None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        return self.observations(obs), infos
+
+    def step(self, actions):
+        obs, rewards, terminations, truncations, infos = self.env.step(actions)
+        obs = self.observations(obs)
+        if "final_obs" in infos:
+            ended = infos["_final_obs"]
+            final_obs = self.observations(infos["final_obs"]) if ended.any() else obs
+            infos = {**infos, "final_obs": final_obs}
+        return obs, rewards, terminations, truncations, infos
+
+
+class VectorDiscretizeBox(SameStepObservationWrapper):
+    """:class:`DiscretizeBox` for a vector env: a whole batch binned in one call."""
+
+    def __init__(
+        self,
+        env: gym.vector.VectorEnv,
+        bins: int | Sequence[int],
+        low=None,
+        high=None,
+        extra_top_bin: bool = False,
+    ):
+        self.box_bins = _box_bins(env.single_observation_space, bins, low, high, extra_top_bin)
         super().__init__(env)
         self.single_observation_space = gym.spaces.Discrete(self.box_bins.n_states)
         self.observation_space = gym.vector.utils.batch_space(
             self.single_observation_space, env.num_envs
         )
 
-    def reset(self, *, seed=None, options=None):
-        obs, infos = self.env.reset(seed=seed, options=options)
-        return bin_indices(obs, self.box_bins), infos
+    def observations(self, observations: np.ndarray) -> np.ndarray:
+        return bin_indices(observations, self.box_bins)
 
-    def step(self, actions):
-        obs, rewards, terminations, truncations, infos = self.env.step(actions)
-        obs = bin_indices(obs, self.box_bins)
-        if "final_obs" in infos:
-            ended = infos["_final_obs"]
-            final_obs = bin_indices(infos["final_obs"], self.box_bins) if ended.any() else obs
-            infos = {**infos, "final_obs": final_obs}
-        return obs, rewards, terminations, truncations, infos
+
+def angle_features(obs: np.ndarray) -> np.ndarray:
+    """Pendulum's (cos theta, sin theta, theta_dot) as (theta, theta_dot)::
+
+        theta = atan2(sin theta, cos theta)  in [-pi, pi]
+
+    Works on one observation (3,) and on a batch (..., 3).
+    """
+    obs = np.asarray(obs)
+    features = np.empty((*obs.shape[:-1], 2), dtype=np.float32)
+    features[..., 0] = np.arctan2(obs[..., 1], obs[..., 0])
+    features[..., 1] = obs[..., 2]
+    return features
+
+
+def _angle_space(space: gym.Space) -> gym.spaces.Box:
+    if not (isinstance(space, gym.spaces.Box) and space.shape == (3,)):
+        raise TypeError(
+            f"angle features need Pendulum's (cos, sin, velocity) Box of shape (3,), got {space}"
+        )
+    high = np.array([np.pi, space.high[2]], dtype=np.float32)
+    return gym.spaces.Box(-high, high, dtype=np.float32)
+
+
+class AngleFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Pendulum's observation as (angle, velocity) instead of (cos, sin, velocity).
+
+    Binning cos and sin separately spends most (cos, sin) bins on pairs no angle can produce
+    (cos^2 + sin^2 = 1 is a circle, the bins cover a square); the angle itself has no such
+    waste, and its bins are equally wide in angle.
+
+    >>> env = gym.make("Pendulum-v1")
+    >>> env.observation_space
+    Box([-1. -1. -8.], [1. 1. 8.], (3,), float32)
+    >>> AngleFeatures(env).observation_space
+    Box([-3.1415927 -8.       ], [3.1415927 8.       ], (2,), float32)
+    """
+
+    def __init__(self, env: gym.Env):
+        space = _angle_space(env.observation_space)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ObservationWrapper.__init__(self, env)
+        self.observation_space = space
+
+    def observation(self, observation) -> np.ndarray:
+        return angle_features(observation)
+
+
+class VectorAngleFeatures(SameStepObservationWrapper):
+    """:class:`AngleFeatures` for a vector env."""
+
+    def __init__(self, env: gym.vector.VectorEnv):
+        space = _angle_space(env.single_observation_space)
+        super().__init__(env)
+        self.single_observation_space = space
+        self.observation_space = gym.vector.utils.batch_space(space, env.num_envs)
+
+    def observations(self, observations: np.ndarray) -> np.ndarray:
+        return angle_features(observations)
 
 
 def _action_table(space: gym.Space, actions) -> np.ndarray:

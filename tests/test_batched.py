@@ -27,11 +27,13 @@ def test_several_updates_of_one_pair_in_a_batch_step_move_it_towards_their_mean_
     obs = np.array([1, 1, 2, 1])
     actions = np.array([0, 0, 1, 0])
     targets = np.array([2.0, 4.0, 8.0, 5.0])
-    _mean_target_update(q_tables, runs, obs, actions, targets, alpha=0.5)
+    scratch = (np.zeros(q_tables.size), np.zeros(q_tables.size))
+    _mean_target_update(q_tables, runs, obs, actions, targets, alpha=0.5, scratch=scratch)
     assert q_tables[0, 1, 0] == 1.0 + 0.5 * ((2.0 + 4.0) / 2 - 1.0)  # once, to the mean 3
     assert q_tables[0, 2, 1] == 0.5 * 8.0
     assert q_tables[1, 1, 0] == 0.5 * 5.0  # the same (s, a) of another run is its own
     assert np.count_nonzero(q_tables) == 3
+    assert not scratch[0].any() and not scratch[1].any()  # left clean for the next step
 
 
 def test_a_runs_table_depends_on_its_own_seed_only():

@@ -63,7 +63,8 @@ def test_train_writes_runs_preset_seed_by_default(tmp_path):
 def test_an_unknown_preset_lists_the_known_ones():
     assert_one_line_error(
         tabq("train", "cartpole"),
-        "unknown preset 'cartpole'; known presets: frozenlake, frozenlake8x8",
+        "unknown preset 'cartpole'; known presets: frozenlake, frozenlake8x8, "
+        "pendulum-blog, pendulum",
     )
 
 
@@ -84,4 +85,22 @@ def test_a_corrupt_run_file_is_one_line(tmp_path):
     path.write_bytes(b"\x00" * 10)
     assert_one_line_error(
         tabq("record", path, "--gif", tmp_path / "x.gif"), "expected an .npz archive"
+    )
+
+
+def test_train_pendulum_on_the_batched_engine_end_to_end(tmp_path):
+    run_path = tmp_path / "pendulum.npz"
+    trained = tabq("train", "pendulum", "--steps", 102_400, "--out", run_path, "--episodes", 5)
+    assert trained.returncode == 0, trained.stderr
+    assert "greedy return over 5 episodes" in trained.stdout
+    assert "success rate" not in trained.stdout  # Pendulum has no notion of success
+    run = load_run(run_path)
+    assert run.q_table.shape == (51 * 41, 9)
+    assert run.make_env().observation_space.n == 51 * 41
+
+
+def test_steps_that_do_not_fit_the_batched_engine_are_one_line():
+    assert_one_line_error(
+        tabq("train", "pendulum", "--steps", 1_000),
+        "n_steps (1000) must be a multiple of the envs per run (1024)",
     )

@@ -1,8 +1,13 @@
+import dataclasses
+import json
+
 import gymnasium as gym
+import numpy as np
 import pytest
 
 from tabq.planning import greedy_return, tabular_model
-from tabq.presets import PRESETS, CheckpointTest, get_preset, train_preset
+from tabq.presets import PRESETS, CheckpointTest, EnvConfig, get_preset, train_preset
+from tabq.wrappers import gaussian_kernel_torques
 
 
 def test_frozenlake_keeps_the_blogs_learning_hyperparameters():
@@ -42,3 +47,46 @@ def test_frozenlake_reaches_072_exact_success_for_every_seed(seed):
     preset = get_preset("frozenlake")
     result = train_preset(preset, seed=seed, progress=False)
     assert greedy_return(tabular_model(preset.env.make()), result.best_q_table) >= 0.72
+
+
+def test_pendulum_blog_is_the_blogs_configuration_as_published():
+    preset = get_preset("pendulum-blog")
+    env = preset.env.make()
+    assert env.spec.id == "Pendulum-v1" and env.spec.max_episode_steps == 200
+    assert preset.env.bins == (10, 10, 10) and preset.env.extra_top_bin
+    assert env.observation_space == gym.spaces.Discrete(11**3)  # with its off-by-one bin
+    np.testing.assert_allclose(
+        preset.env.actions, gaussian_kernel_torques(11, sigma=0.5), atol=1e-6
+    )
+    learning = preset.learning
+    assert (learning.alpha, learning.gamma, learning.n_steps) == (0.2, 0.99, 1_000_000)
+    assert (learning.epsilon.factor, learning.epsilon.floor) == (0.99995, 0.1)
+    assert learning.truncation_is_terminal is True
+    assert (preset.test.kind, preset.test.length, learning.callback_freq) == ("blog", 1_000, 5_000)
+
+
+def test_the_tuned_pendulum_observes_angle_and_velocity_in_discrete_bins():
+    preset = get_preset("pendulum")
+    env = preset.env.make()
+    assert preset.engine == "batched"
+    assert env.observation_space == gym.spaces.Discrete(int(np.prod(preset.env.bins)))
+    assert env.action_space == gym.spaces.Discrete(len(preset.env.actions))
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    assert preset.learning.truncation_is_terminal is False
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_env_config_survives_json(name):
+    env_config = get_preset(name).env
+    restored = EnvConfig.from_dict(json.loads(json.dumps(dataclasses.asdict(env_config))))
+    assert restored == env_config
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_the_vector_env_of_every_preset_has_the_same_spaces(name):
+    env_config = get_preset(name).env
+    vector_env = env_config.make_vector(3)
+    env = env_config.make()
+    assert vector_env.single_observation_space == env.observation_space
+    assert vector_env.single_action_space == env.action_space

@@ -8,11 +8,14 @@ from hypothesis.extra.numpy import arrays
 
 from tabq.vector_envs import PendulumVectorEnv
 from tabq.wrappers import (
+    AngleFeatures,
     BoxBins,
     DiscreteActions,
     DiscretizeBox,
+    VectorAngleFeatures,
     VectorDiscreteActions,
     VectorDiscretizeBox,
+    angle_features,
     bin_indices,
     gaussian_kernel_torques,
 )
@@ -171,3 +174,67 @@ def test_vector_wrappers_bin_observations_and_final_observations():
         obs, _, _, truncated, infos = envs.step(np.full(4, 10))
     assert truncated.all() and infos["final_obs"].dtype == np.int64
     assert np.all((0 <= infos["final_obs"]) & (infos["final_obs"] < 1_000))
+
+
+def test_extra_top_bin_reproduces_the_blogs_off_by_one():
+    # the blog's int((x - low) / (high - low) * 10) sends x = high to index 10: 11 bins
+    bins = BoxBins(low=[-8.0], high=[8.0], bins=10, extra_top_bin=True)
+    assert bins.bins == (11,)
+    assert [int(bin_indices(np.array([x]), bins)) for x in (-8.0, 7.99, 8.0)] == [0, 9, 10]
+    blog = DiscretizeBox(gym.make("Pendulum-v1"), bins=10, extra_top_bin=True)
+    assert blog.observation_space == gym.spaces.Discrete(11**3)
+
+
+@pytest.mark.parametrize("theta", [-np.pi + 1e-3, -1.0, 0.0, 0.5, 3.0])
+def test_angle_features_recover_the_angle(theta):
+    obs = np.array([np.cos(theta), np.sin(theta), 2.5], dtype=np.float32)
+    features = angle_features(obs)
+    assert features.dtype == np.float32
+    np.testing.assert_allclose(features, [theta, 2.5], atol=1e-6)
+    np.testing.assert_array_equal(angle_features(np.stack([obs, obs])), [features, features])
+
+
+def test_angle_features_need_pendulums_observation():
+    with pytest.raises(TypeError, match=r"angle features need Pendulum's \(cos, sin, velocity\)"):
+        AngleFeatures(gym.make("MountainCar-v0"))
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
+@pytest.mark.parametrize(
+    "wrap",
+    [
+        lambda env: DiscretizeBox(env, bins=10, extra_top_bin=True),
+        lambda env: DiscretizeBox(AngleFeatures(env), bins=(51, 41)),
+        lambda env: DiscreteActions(
+            DiscretizeBox(AngleFeatures(env), bins=(5, 5)), gaussian_kernel_torques(4, sigma=0.3)
+        ),
+    ],
+    ids=["blog bins", "angle bins", "angle bins and torques"],
+)
+def test_every_wrapped_pendulum_passes_the_env_checker(wrap):
+    env = wrap(gym.make("Pendulum-v1").unwrapped)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+
+
+def test_vector_angle_features_transform_the_final_observations_too():
+    raw = PendulumVectorEnv(2)
+    envs = VectorDiscretizeBox(VectorAngleFeatures(raw), bins=(51, 41))
+    envs.reset(seed=0)
+    for _ in range(199):
+        envs.step(np.zeros((2, 1), np.float32))
+    last_states = raw.states.copy()
+    obs, _, _, truncated, infos = envs.step(np.zeros((2, 1), np.float32))
+    assert truncated.all()
+    # the final observation is the state the 200th step reached, binned as (angle, velocity)
+    raw_final = PendulumVectorEnv(2)
+    raw_final.reset(seed=1)
+    raw_final.states[:] = last_states
+    expected, *_ = raw_final.step(np.zeros((2, 1), np.float32))
+    np.testing.assert_array_equal(
+        infos["final_obs"], bin_indices(angle_features(expected), envs.box_bins)
+    )
+    np.testing.assert_array_equal(
+        obs, bin_indices(angle_features(raw._observations()), envs.box_bins)
+    )
