@@ -22,6 +22,7 @@ import numpy as np
 
 __all__ = [
     "TabularModel",
+    "TransitionArrays",
     "bellman_backup",
     "greedy_policy",
     "greedy_return",
@@ -29,6 +30,7 @@ __all__ = [
     "policy_values",
     "tabular_model",
     "time_limit",
+    "transition_arrays",
     "value_iteration",
 ]
 
@@ -67,12 +69,22 @@ def time_limit(env: gym.Env) -> int | None:
     return None
 
 
-def tabular_model(env: gym.Env) -> TabularModel:
-    """Read an env's transition table ``env.unwrapped.P`` into a :class:`TabularModel`.
+@dataclass(frozen=True)
+class TransitionArrays:
+    """An env's transition table ``P`` as arrays, each of shape (n_states, n_actions,
+    max_outcomes): outcome ``k`` of ``P[s][a]`` is ``(probabilities[s, a, k],
+    next_states[s, a, k], rewards[s, a, k], terminated[s, a, k])``, padded with zero
+    probability after the last of its ``n_outcomes[s, a]`` outcomes."""
 
-    >>> model = tabular_model(gym.make("FrozenLake-v1"))
-    >>> model.continue_prob.shape, model.horizon
-    ((16, 4, 16), 100)
+    probabilities: np.ndarray
+    next_states: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+    n_outcomes: np.ndarray
+
+
+def transition_arrays(env: gym.Env) -> TransitionArrays:
+    """Read ``env.unwrapped.P`` into :class:`TransitionArrays`, checking it on the way.
 
     Raises:
         ValueError: if the env has no ``P``, or some (state, action)'s outcome
@@ -81,12 +93,21 @@ def tabular_model(env: gym.Env) -> TabularModel:
     table = getattr(env.unwrapped, "P", None)
     if not isinstance(table, dict):
         raise ValueError(
-            "exact planning needs a toy-text env with a transition table env.unwrapped.P "
+            "this needs a toy-text env with a transition table env.unwrapped.P "
             f"(FrozenLake, CliffWalking, Taxi), got {env.unwrapped} without one"
         )
     n_states, n_actions = int(env.observation_space.n), int(env.action_space.n)
-    expected_reward = np.zeros((n_states, n_actions))
-    continue_prob = np.zeros((n_states, n_actions, n_states))
+    n_outcomes = np.array(
+        [[len(table[s][a]) for a in range(n_actions)] for s in range(n_states)], dtype=np.int64
+    )
+    shape = (n_states, n_actions, int(n_outcomes.max()))
+    arrays = TransitionArrays(
+        np.zeros(shape),
+        np.zeros(shape, dtype=np.int64),
+        np.zeros(shape),
+        np.zeros(shape, dtype=bool),
+        n_outcomes,
+    )
     for state in range(n_states):
         for action in range(n_actions):
             outcomes = table[state][action]
@@ -96,10 +117,32 @@ def tabular_model(env: gym.Env) -> TabularModel:
                     f"transition probabilities of state {state}, action {action} sum to "
                     f"{total}, not 1"
                 )
-            for probability, next_state, reward, terminated in outcomes:
-                expected_reward[state, action] += probability * reward
-                if not terminated:
-                    continue_prob[state, action, next_state] += probability
+            for k, (probability, next_state, reward, terminated) in enumerate(outcomes):
+                arrays.probabilities[state, action, k] = probability
+                arrays.next_states[state, action, k] = next_state
+                arrays.rewards[state, action, k] = reward
+                arrays.terminated[state, action, k] = terminated
+    return arrays
+
+
+def tabular_model(env: gym.Env) -> TabularModel:
+    """Read an env's transition table ``env.unwrapped.P`` into a :class:`TabularModel`.
+
+    >>> model = tabular_model(gym.make("FrozenLake-v1"))
+    >>> model.continue_prob.shape, model.horizon
+    ((16, 4, 16), 100)
+
+    Raises:
+        ValueError: if the env has no ``P`` or no initial-state distribution, or some
+            (state, action)'s outcome probabilities do not sum to 1.
+    """
+    arrays = transition_arrays(env)
+    n_states, n_actions, _ = arrays.probabilities.shape
+    expected_reward = np.sum(arrays.probabilities * arrays.rewards, axis=-1)
+    continue_prob = np.zeros((n_states, n_actions, n_states))
+    states, actions, _ = np.indices(arrays.probabilities.shape)
+    continuing = arrays.probabilities * ~arrays.terminated
+    np.add.at(continue_prob, (states, actions, arrays.next_states), continuing)
     initial = getattr(env.unwrapped, "initial_state_distrib", None)
     if initial is None:
         raise ValueError(f"{env.unwrapped} has no initial_state_distrib to start planning from")

@@ -25,7 +25,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from tabq.planning import time_limit
+from tabq.planning import time_limit, transition_arrays
 from tabq.streams import UniformBlocks
 
 __all__ = ["PendulumVectorEnv", "TabularVectorEnv"]
@@ -75,6 +75,8 @@ class _SameStepVectorEnv(gym.vector.VectorEnv):
             )
 
     def _step_uniforms(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._uniforms is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
         uniforms = self._uniforms.next()
         return uniforms[:, : self._n_step_uniforms], uniforms[:, self._n_step_uniforms :]
 
@@ -111,37 +113,14 @@ class TabularVectorEnv(_SameStepVectorEnv):
 
     def __init__(self, env: gym.Env, num_envs: int):
         num_envs = _check_num_envs(num_envs)
-        table = getattr(env.unwrapped, "P", None)
-        if not isinstance(table, dict):
-            raise ValueError(
-                "TabularVectorEnv needs a toy-text env with a transition table env.unwrapped.P "
-                f"(FrozenLake, CliffWalking, Taxi), got {env.unwrapped} without one"
-            )
+        arrays = transition_arrays(env)
         self.single_observation_space = env.observation_space
         self.single_action_space = env.action_space
-        n_states, n_actions = int(env.observation_space.n), int(env.action_space.n)
-        max_outcomes = max(len(table[s][a]) for s in range(n_states) for a in range(n_actions))
-        shape = (n_states, n_actions, max_outcomes)
-        self.probabilities = np.zeros(shape)
-        self.next_states = np.zeros(shape, dtype=np.int64)
-        self.rewards = np.zeros(shape)
-        self.terminated = np.zeros(shape, dtype=bool)
-        n_outcomes = np.zeros((n_states, n_actions), dtype=np.int64)
-        for state in range(n_states):
-            for action in range(n_actions):
-                outcomes = table[state][action]
-                total = sum(probability for probability, *_ in outcomes)
-                if abs(total - 1.0) > 1e-9:
-                    raise ValueError(
-                        f"transition probabilities of state {state}, action {action} sum to "
-                        f"{total}, not 1"
-                    )
-                for k, (probability, next_state, reward, terminated) in enumerate(outcomes):
-                    self.probabilities[state, action, k] = probability
-                    self.next_states[state, action, k] = next_state
-                    self.rewards[state, action, k] = reward
-                    self.terminated[state, action, k] = terminated
-                n_outcomes[state, action] = len(outcomes)
+        self.probabilities = arrays.probabilities
+        self.next_states = arrays.next_states
+        self.rewards = arrays.rewards
+        self.terminated = arrays.terminated
+        n_outcomes, max_outcomes = arrays.n_outcomes, arrays.probabilities.shape[-1]
         # The last real outcome takes everything above its predecessors' sum: rounding can
         # never pick a padding slot.
         self._cumulative = np.cumsum(self.probabilities, axis=-1)

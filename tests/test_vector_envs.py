@@ -166,3 +166,8 @@ def test_pendulum_sub_envs_are_seeded_seed_plus_index():
     together, _ = PendulumVectorEnv(3).reset(seed=7)
     alone, _ = PendulumVectorEnv(1).reset(seed=9)
     np.testing.assert_array_equal(together[2], alone[0])
+
+
+def test_step_before_reset_says_so():
+    with pytest.raises(gym.error.ResetNeeded, match=r"call reset\(\) before step\(\)"):
+        PendulumVectorEnv(2).step(np.zeros((2, 1), np.float32))
