@@ -9,6 +9,9 @@
   checked every 1,024,000 steps, on the batched engine. (The scalar engine would need about
   10 minutes for the preset's 20M steps.)
 
+Then the whole budget: 10 runs of the ``frozenlake8x8`` preset (1M steps each) as one batched
+call, its wall time and the exact success of the 10 kept tables.
+
 The clock stops at the first check that passes; the time spent inside the checks themselves
 is subtracted. Each line is one seed; the runs are sequential, one engine at a time.
 """
@@ -73,6 +76,18 @@ def pendulum(seed: int) -> float:
         progress=False,
     )
     return check.seconds_to(-200.0)
+
+
+def ten_frozenlake8x8_runs() -> None:
+    preset = tabq.get_preset("frozenlake8x8")
+    started = time.perf_counter()
+    result = tabq.train_runs(preset, seeds=list(range(10)), progress=False)
+    seconds = time.perf_counter() - started
+    success = tabq.greedy_return(tabq.tabular_model(preset.env.make()), result.best_q_tables)
+    print(
+        f"10 runs of frozenlake8x8 (1M steps each) in one batched call: {seconds:.1f} s; "
+        f"exact success {success.min():.4f} to {success.max():.4f}"
+    )
 
 
 def main() -> None:
