@@ -18,6 +18,55 @@ import numpy as np
 import tabq
 
 
+def measure_preset(name: str, n_seeds: int, n_episodes: int, report=print) -> dict:
+    """Train ``name`` on seeds 0 .. n_seeds - 1 and measure each kept table on fresh episodes.
+
+    Returns the per-seed figures: ``scores`` (exact success on toy-text envs, else the mean
+    fresh return), ``fresh`` (mean fresh return), ``best_test`` (the run's own best test
+    score), ``seconds`` (training time), and ``optimum`` (toy-text envs, else None).
+    """
+    preset = tabq.get_preset(name)
+    env = preset.env.make()
+    model = tabq.tabular_model(env) if hasattr(env.unwrapped, "P") else None
+    figures = {
+        "scores": [],
+        "fresh": [],
+        "best_test": [],
+        "seconds": [],
+        "optimum": tabq.optimal_return(model) if model is not None else None,
+    }
+    report(
+        f"{name}:"
+        + (
+            f" optimum within {model.horizon} steps {figures['optimum']:.4f}"
+            if model is not None
+            else ""
+        )
+    )
+    for seed in range(n_seeds):
+        started = time.perf_counter()
+        result = tabq.train_preset(preset, seed=seed, progress=False)
+        figures["seconds"].append(time.perf_counter() - started)
+        fresh = tabq.greedy_returns(preset.env.make(), result.best_q_table, n_episodes)
+        figures["fresh"].append(fresh.mean())
+        figures["best_test"].append(result.best_score)
+        line = f"  seed {seed}: {n_episodes} fresh episodes {fresh.mean():9.3f} ± {fresh.std():.3f}"
+        if model is not None:
+            figures["scores"].append(tabq.greedy_return(model, result.best_q_table))
+            line += f", exact success {figures['scores'][-1]:.4f}"
+        else:
+            figures["scores"].append(fresh.mean())
+        report(f"{line}, trained in {figures['seconds'][-1]:.1f} s")
+    scores = figures["scores"]
+    label = "exact success" if model is not None else "mean return"
+    report(
+        f"  {label}: min {min(scores):.4f}  mean {np.mean(scores):.4f}  max {max(scores):.4f}; "
+        f"training {np.mean(figures['seconds']):.1f} s a seed "
+        f"(max {max(figures['seconds']):.1f} s)"
+    )
+    return figures
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--presets", nargs="+", default=list(tabq.PRESETS))
@@ -25,35 +74,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=500)
     args = parser.parse_args()
     for name in args.presets:
-        preset = tabq.get_preset(name)
-        env = preset.env.make()
-        model = tabq.tabular_model(env) if hasattr(env.unwrapped, "P") else None
-        if model is not None:
-            print(f"{name}: optimum within {model.horizon} steps {tabq.optimal_return(model):.4f}")
-        else:
-            print(f"{name}:")
-        scores, seconds = [], []
-        for seed in range(args.seeds):
-            started = time.perf_counter()
-            result = tabq.train_preset(preset, seed=seed, progress=False)
-            seconds.append(time.perf_counter() - started)
-            fresh = tabq.greedy_returns(preset.env.make(), result.best_q_table, args.episodes)
-            line = (
-                f"  seed {seed}: {args.episodes} fresh episodes {fresh.mean():9.3f} "
-                f"± {fresh.std():.3f}"
-            )
-            if model is not None:
-                scores.append(tabq.greedy_return(model, result.best_q_table))
-                line += f", exact success {scores[-1]:.4f}"
-            else:
-                scores.append(fresh.mean())
-            print(f"{line}, trained in {seconds[-1]:.1f} s", flush=True)
-        label = "exact success" if model is not None else "mean return"
-        print(
-            f"  {label}: min {min(scores):.4f}  mean {np.mean(scores):.4f}  max "
-            f"{max(scores):.4f}; training {np.mean(seconds):.1f} s a seed "
-            f"(max {max(seconds):.1f} s)"
-        )
+        measure_preset(name, args.seeds, args.episodes, report=lambda line: print(line, flush=True))
 
 
 if __name__ == "__main__":

@@ -161,6 +161,18 @@ def loops(env_name: str, n_steps: int) -> dict:
     return result
 
 
+def measure(env_name: str, n_steps: int, n_repeats: int) -> dict[str, float]:
+    """Median env steps per second of every loop, interleaved over ``n_repeats`` rounds."""
+    measured = loops(env_name, n_steps)
+    rates = {name: [] for name in measured}
+    for repeat in range(n_repeats):
+        for name, (loop, total_steps) in measured.items():
+            started = time.perf_counter()
+            loop(repeat)
+            rates[name].append(total_steps / (time.perf_counter() - started))
+    return {name: statistics.median(values) for name, values in rates.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -175,14 +187,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     for env_name in args.env:
-        measured = loops(env_name, args.steps)
-        rates = {name: [] for name in measured}
-        for repeat in range(args.repeats):
-            for name, (loop, total_steps) in measured.items():
-                started = time.perf_counter()
-                loop(repeat)
-                rates[name].append(total_steps / (time.perf_counter() - started))
-        median = {name: statistics.median(values) for name, values in rates.items()}
+        median = measure(env_name, args.steps, args.repeats)
         print(f"\n{env_name}: env steps per second, median of {args.repeats}")
         print(f"{'loop':28} {'steps/s':>12} {'us/step':>9} {'x blog':>8} {'x bare time':>12}")
         for name, rate in median.items():

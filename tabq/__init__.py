@@ -12,6 +12,7 @@ from tabq.evaluation import (
     EpisodeTest,
     ExactTest,
     VectorEpisodeTest,
+    bootstrap_ci,
     greedy_episode,
     greedy_returns,
     keep_best,
@@ -33,9 +34,10 @@ from tabq.planning import (
     optimal_return,
     policy_values,
     tabular_model,
+    time_bucket_greedy_return,
     value_iteration,
 )
-from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
+from tabq.policy import ExponentialDecay, LinearDecay, epsilon_greedy_action, greedy_action
 from tabq.presets import (
     PRESETS,
     CheckpointTest,
@@ -54,9 +56,11 @@ from tabq.wrappers import (
     BoxBins,
     DiscreteActions,
     DiscretizeBox,
+    TimeBuckets,
     VectorAngleFeatures,
     VectorDiscreteActions,
     VectorDiscretizeBox,
+    VectorTimeBuckets,
     angle_features,
     bin_indices,
     gaussian_kernel_torques,
@@ -65,6 +69,11 @@ from tabq.wrappers import (
 __version__ = "0.1.0"
 
 __all__ = [
+    "TimeBuckets",
+    "VectorTimeBuckets",
+    "time_bucket_greedy_return",
+    "bootstrap_ci",
+    "LinearDecay",
     "held_out_returns",
     "AngleFeatures",
     "VectorAngleFeatures",

@@ -185,7 +185,7 @@ def batched_q_learning(
         step = batch_step * envs_per_run  # environment steps each run has taken so far
         epsilon = config.epsilon(step)
         uniforms = exploration.next().reshape(n_envs, n_actions + 2)
-        actions = epsilon_greedy_action(q_tables[runs, obs], epsilon, uniforms)
+        actions = epsilon_greedy_action(q_tables[runs, obs], epsilon, uniforms, config.random_ties)
 
         next_obs, rewards, terminated, truncated, infos = vector_env.step(actions)
 

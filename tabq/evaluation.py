@@ -21,6 +21,7 @@ from tabq.policy import greedy_action
 __all__ = [
     "EVALUATION_SEED",
     "TEST_SEED",
+    "bootstrap_ci",
     "BlogTest",
     "EpisodeTest",
     "ExactTest",
@@ -93,6 +94,36 @@ def greedy_episode(
         if frames is not None:
             frames.append(env.render())
     return episode_return
+
+
+def bootstrap_ci(
+    values: np.ndarray, confidence: float = 0.95, n_resamples: int = 10_000, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """A percentile-bootstrap confidence interval of the mean over seeds (axis 0).
+
+    Resamples the seeds with replacement ``n_resamples`` times and takes the
+    ``(1 - confidence) / 2`` and ``(1 + confidence) / 2`` quantiles of the resampled means::
+
+        mean*_b = mean over i of values[I_b,i],   I_b,i uniform in {0 .. n_seeds - 1}
+
+    >>> low, high = bootstrap_ci(np.array([1.0, 2.0, 3.0, 4.0]))
+    >>> bool(1.0 < low < 2.5 < high < 4.0)
+    True
+
+    Args:
+        values: one row per seed, shape (n_seeds, ...).
+
+    Returns:
+        ``(low, high)``, each of shape ``values.shape[1:]``.
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim < 1 or len(values) < 2:
+        raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {len(values)}")
+    rng = np.random.default_rng(seed)
+    resampled = rng.integers(len(values), size=(n_resamples, len(values)))
+    means = values[resampled].mean(axis=1)
+    tail = (1.0 - confidence) / 2
+    return np.quantile(means, tail, axis=0), np.quantile(means, 1.0 - tail, axis=0)
 
 
 def success_rate(returns: np.ndarray, success_return: float) -> float:

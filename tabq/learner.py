@@ -26,7 +26,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from tabq.evaluation import keep_best
-from tabq.policy import ExponentialDecay, greedy_action
+from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 
 __all__ = [
     "QLearningConfig",
@@ -99,8 +99,11 @@ class QLearningConfig:
     """discount factor, in [0, 1]."""
     n_steps: int = 100_000
     """environment steps to train for (all episodes together)."""
-    epsilon: ExponentialDecay = field(default_factory=ExponentialDecay)
+    epsilon: ExponentialDecay | LinearDecay = field(default_factory=ExponentialDecay)
     """exploration rate as a function of the step."""
+    random_ties: bool = True
+    """break ties among greedy actions uniformly at random; False takes ``np.argmax``'s
+    first tied action (to measure what random tie-breaking is worth)."""
     truncation_is_terminal: bool = False
     """the blog's choice: a time-limit truncation ends the bootstrap like a terminal state.
     False (correct) bootstraps from the state reached when time ran out."""
@@ -112,10 +115,13 @@ class QLearningConfig:
         _require_number("gamma", self.gamma, 0.0, 1.0, low_open=False)
         _require_positive_int("n_steps", self.n_steps)
         _require_positive_int("callback_freq", self.callback_freq)
-        if not isinstance(self.epsilon, ExponentialDecay):
+        if not isinstance(self.epsilon, (ExponentialDecay, LinearDecay)):
             raise TypeError(
-                f"epsilon must be an ExponentialDecay, got {type(self.epsilon).__name__}"
+                "epsilon must be an ExponentialDecay or a LinearDecay, "
+                f"got {type(self.epsilon).__name__}"
             )
+        if not isinstance(self.random_ties, bool):
+            raise TypeError(f"random_ties must be a bool, got {self.random_ties!r}")
         if not isinstance(self.truncation_is_terminal, bool):
             raise TypeError(
                 f"truncation_is_terminal must be a bool, got {self.truncation_is_terminal!r}"
@@ -207,7 +213,7 @@ def q_learning(
         if uniforms[0] < epsilon:
             action = int(uniforms[1] * n_actions)
         else:
-            action = int(greedy_action(q_table[obs], uniforms[2:]))
+            action = int(greedy_action(q_table[obs], uniforms[2:], config.random_ties))
 
         next_obs, reward, terminated, truncated, _ = env.step(action)
 

@@ -29,6 +29,7 @@ __all__ = [
     "optimal_return",
     "policy_values",
     "tabular_model",
+    "time_bucket_greedy_return",
     "time_limit",
     "transition_arrays",
     "value_iteration",
@@ -275,5 +276,30 @@ def greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
     if not np.all(np.isfinite(q_table)):
         raise ValueError("Q-table holds NaN or infinite values")
     values = policy_values(model, greedy_policy(q_table), gamma, horizon=model.horizon)
+    returns = values @ model.initial_distribution
+    return float(returns) if q_table.ndim == 2 else returns
+
+
+def time_bucket_greedy_return(
+    model: TabularModel, q_table: np.ndarray, n_buckets: int, gamma: float = 1.0
+):
+    """The exact expected return of a time-aware Q-table's greedy policy (see
+    :class:`tabq.wrappers.TimeBuckets`): at step t it acts greedily on the rows of its
+    time bucket, ``Q[s * n_buckets + bucket(t)]``. By backward induction over the horizon H::
+
+        V_H = 0,   V_t = sum_a pi_t(a | .) * (r + gamma * continue_prob @ V_{t+1})
+
+    Works on one table (n_states * n_buckets, n_actions) or a stack of them.
+    """
+    from tabq.wrappers import time_bucket
+
+    if model.horizon is None:
+        raise ValueError("a time-aware policy needs a model with a time limit")
+    stacked = q_table.reshape(*q_table.shape[:-2], model.n_states, n_buckets, model.n_actions)
+    policies = greedy_policy(np.moveaxis(stacked, -2, 0))  # (n_buckets, ..., S, A)
+    values = np.zeros(policies.shape[1:-1])
+    for step in reversed(range(model.horizon)):
+        bucket = int(time_bucket(step, model.horizon, n_buckets))
+        values = np.sum(policies[bucket] * bellman_backup(model, values, gamma), axis=-1)
     returns = values @ model.initial_distribution
     return float(returns) if q_table.ndim == 2 else returns

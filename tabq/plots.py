@@ -5,7 +5,10 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from tabq.evaluation import bootstrap_ci
+
 __all__ = [
+    "plot_band",
     "plot_epsilon_schedule",
     "plot_frozenlake_policy",
     "plot_gaussian_kernel",
@@ -193,4 +196,30 @@ def plot_pendulum_map(
     ax.set_ylabel("angular velocity")
     if title:
         ax.set_title(title)
+    return ax
+
+
+def plot_band(
+    x,
+    values: np.ndarray,
+    ax: plt.Axes | None = None,
+    label: str | None = None,
+    confidence: float = 0.95,
+    **plot_kwargs,
+) -> plt.Axes:
+    """The mean over seeds of ``values`` against ``x``, with a bootstrap confidence band.
+
+    The one helper behind every multi-seed figure of the series: a learning curve (``x`` the
+    environment steps), or a score against a hyperparameter (``x`` its values).
+
+    Args:
+        x: the positions, shape (n_points,).
+        values: one row per seed, shape (n_seeds, n_points).
+        confidence: of the band, by :func:`tabq.evaluation.bootstrap_ci` over the seeds.
+    """
+    ax = _axes(ax)
+    values = np.asarray(values, dtype=float)
+    low, high = bootstrap_ci(values, confidence)
+    (line,) = ax.plot(x, values.mean(axis=0), label=label, **plot_kwargs)
+    ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, lw=0)
     return ax

@@ -11,10 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ExponentialDecay", "epsilon_greedy_action", "greedy_action"]
+__all__ = ["ExponentialDecay", "LinearDecay", "epsilon_greedy_action", "greedy_action"]
 
 
-def greedy_action(q_values: np.ndarray, rng: np.random.Generator | np.ndarray) -> np.ndarray:
+def greedy_action(
+    q_values: np.ndarray, rng: np.random.Generator | np.ndarray, random_ties: bool = True
+) -> np.ndarray:
     """A maximizer of the Q-values, chosen uniformly at random among ties.
 
     ``np.argmax`` returns the *first* maximizer, so on an all-zero Q-table it always picks
@@ -34,11 +36,15 @@ def greedy_action(q_values: np.ndarray, rng: np.random.Generator | np.ndarray) -
         rng: the generator that breaks ties, or the uniform random keys themselves (an
             array shaped like ``q_values``: among tied actions the one with the largest key
             wins).
+        random_ties: False gives ``np.argmax``'s choice, the first tied action (kept to
+            measure what random tie-breaking is worth).
 
     Returns:
         The chosen actions, shape ``q_values.shape[:-1]`` (a 0-d array for one row).
     """
     random_keys = rng.random(q_values.shape) if isinstance(rng, np.random.Generator) else rng
+    if not random_ties:
+        return np.argmax(q_values, axis=-1)
     # Both lines below pick the maximizer with the largest random key, so each tied action
     # wins with equal chance; one row is faster by lexsort, a batch by a masked argmax.
     if q_values.ndim == 1:
@@ -50,7 +56,9 @@ def greedy_action(q_values: np.ndarray, rng: np.random.Generator | np.ndarray) -
     return np.argmax(is_max + random_keys, axis=-1)
 
 
-def epsilon_greedy_action(q_values: np.ndarray, epsilon: float, uniforms: np.ndarray) -> np.ndarray:
+def epsilon_greedy_action(
+    q_values: np.ndarray, epsilon: float, uniforms: np.ndarray, random_ties: bool = True
+) -> np.ndarray:
     """With probability epsilon a uniformly random action, otherwise :func:`greedy_action`.
 
     All the randomness comes in as ``n_actions + 2`` uniforms per row, used as::
@@ -71,6 +79,7 @@ def epsilon_greedy_action(q_values: np.ndarray, epsilon: float, uniforms: np.nda
         q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
         epsilon: the exploration probability, in [0, 1].
         uniforms: uniforms in [0, 1), shape ``(..., n_actions + 2)``.
+        random_ties: see :func:`greedy_action`.
 
     Returns:
         The chosen actions, shape ``q_values.shape[:-1]``.
@@ -83,7 +92,8 @@ def epsilon_greedy_action(q_values: np.ndarray, epsilon: float, uniforms: np.nda
         )
     explore = uniforms[..., 0] < epsilon
     random_actions = (uniforms[..., 1] * n_actions).astype(np.int64)
-    return np.where(explore, random_actions, greedy_action(q_values, uniforms[..., 2:]))
+    greedy = greedy_action(q_values, uniforms[..., 2:], random_ties)
+    return np.where(explore, random_actions, greedy)
 
 
 @dataclass(frozen=True)
@@ -132,3 +142,42 @@ class ExponentialDecay:
         if self.factor == 1.0 or self.floor == 0.0:
             raise ValueError("this schedule never reaches its floor")
         return math.ceil(math.log(self.floor / self.start) / math.log(self.factor))
+
+
+@dataclass(frozen=True)
+class LinearDecay:
+    """Exploration rate falling linearly from ``start`` to ``floor`` over ``n_steps`` steps::
+
+        epsilon(t) = max(floor, start - (start - floor) * t / n_steps)
+
+    >>> schedule = LinearDecay(start=1.0, floor=0.1, n_steps=1_000)
+    >>> schedule(0), schedule(500), schedule(1_000), schedule(5_000)
+    (1.0, 0.55, 0.1, 0.1)
+    """
+
+    start: float = 1.0
+    """epsilon at step 0."""
+    floor: float = 0.1
+    """epsilon from step ``n_steps`` on."""
+    n_steps: int = 46_051
+    """steps to reach the floor (the default: where the blog's exponential schedule does)."""
+
+    def __post_init__(self) -> None:
+        for name in ("start", "floor"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                raise ValueError(f"epsilon {name} must be a number in [0, 1], got {value!r}")
+        if self.floor > self.start:
+            raise ValueError(
+                f"epsilon floor must not exceed start, got floor {self.floor} > start {self.start}"
+            )
+        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
+            raise ValueError(f"n_steps must be a positive integer, got {self.n_steps!r}")
+
+    def __call__(self, step: int) -> float:
+        return max(self.floor, self.start - (self.start - self.floor) * step / self.n_steps)
+
+    @property
+    def steps_to_floor(self) -> int:
+        """The first step at which epsilon equals the floor."""
+        return self.n_steps

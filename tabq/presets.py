@@ -23,15 +23,17 @@ from tabq.evaluation import (
     vector_greedy_returns,
 )
 from tabq.learner import QLearningConfig, TrainResult, q_learning
-from tabq.policy import ExponentialDecay
+from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
     AngleFeatures,
     DiscreteActions,
     DiscretizeBox,
+    TimeBuckets,
     VectorAngleFeatures,
     VectorDiscreteActions,
     VectorDiscretizeBox,
+    VectorTimeBuckets,
     gaussian_kernel_torques,
 )
 
@@ -50,7 +52,7 @@ __all__ = [
 @dataclass(frozen=True)
 class EnvConfig:
     """How to build the env: ``gymnasium.make(id, **kwargs)``, then the wrappers, in order:
-    angle features, observation bins, a discrete action set."""
+    angle features, observation bins, a discrete action set, time buckets."""
 
     id: str
     """the registered gymnasium id, e.g. "FrozenLake-v1"."""
@@ -70,6 +72,9 @@ class EnvConfig:
     """reproduce the blog's off-by-one: an extra bin per dimension for ``x = high``."""
     actions: tuple[float, ...] | None = None
     """a discrete action set (:class:`tabq.wrappers.DiscreteActions`): Pendulum's torques."""
+    time_buckets: int | None = None
+    """add the elapsed time in this many slices of the time limit to the state
+    (:class:`tabq.wrappers.TimeBuckets`), or None."""
 
     def make(self, render_mode: str | None = None) -> gym.Env:
         """A new instance of the env, wrapped."""
@@ -80,6 +85,8 @@ class EnvConfig:
             env = DiscretizeBox(env, self.bins, self.bins_low, self.bins_high, self.extra_top_bin)
         if self.actions is not None:
             env = DiscreteActions(env, self.actions)
+        if self.time_buckets is not None:
+            env = TimeBuckets(env, self.time_buckets)
         return env
 
     def make_vector(self, num_envs: int) -> gym.vector.VectorEnv:
@@ -106,6 +113,8 @@ class EnvConfig:
             )
         if self.actions is not None:
             vector_env = VectorDiscreteActions(vector_env, self.actions)
+        if self.time_buckets is not None:
+            vector_env = VectorTimeBuckets(vector_env, self.time_buckets)
         return vector_env
 
     @classmethod
@@ -177,7 +186,8 @@ class Preset:
 
 def learning_config_from_dict(data: dict) -> QLearningConfig:
     """The inverse of ``dataclasses.asdict`` for a :class:`QLearningConfig`."""
-    return QLearningConfig(**{**data, "epsilon": ExponentialDecay(**data["epsilon"])})
+    schedule = LinearDecay if "n_steps" in data["epsilon"] else ExponentialDecay
+    return QLearningConfig(**{**data, "epsilon": schedule(**data["epsilon"])})
 
 
 BLOG_TORQUES = tuple(gaussian_kernel_torques(11, sigma=0.5).round(6).tolist())

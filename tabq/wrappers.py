@@ -12,18 +12,23 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
+from tabq.planning import time_limit
+
 __all__ = [
     "AngleFeatures",
     "BoxBins",
     "DiscreteActions",
     "DiscretizeBox",
     "SameStepObservationWrapper",
+    "TimeBuckets",
     "VectorAngleFeatures",
     "VectorDiscreteActions",
     "VectorDiscretizeBox",
+    "VectorTimeBuckets",
     "angle_features",
     "bin_indices",
     "gaussian_kernel_torques",
+    "time_bucket",
 ]
 
 
@@ -358,3 +363,94 @@ def gaussian_kernel_torques(
     sampled = amplitude * np.exp(-0.5 * ((np.linspace(0.0, 1.0, n_torques // 2) - mu) / sigma) ** 2)
     middle = [0.0] if n_torques % 2 else []
     return np.sort(np.concatenate([-sampled, middle, sampled]))
+
+
+def time_bucket(elapsed_steps, max_episode_steps: int, n_buckets: int):
+    """Which of ``n_buckets`` equal slices of the time limit ``elapsed_steps`` falls in::
+
+    bucket = min(n_buckets - 1, floor(elapsed_steps * n_buckets / max_episode_steps))
+    """
+    return np.minimum(n_buckets - 1, np.asarray(elapsed_steps) * n_buckets // max_episode_steps)
+
+
+def _check_buckets(n_buckets, max_episode_steps) -> None:
+    if isinstance(n_buckets, bool) or not isinstance(n_buckets, (int, np.integer)) or n_buckets < 1:
+        raise ValueError(f"n_buckets must be a positive integer, got {n_buckets!r}")
+    if max_episode_steps is None:
+        raise ValueError("time buckets need an env with a time limit (max_episode_steps)")
+
+
+class TimeBuckets(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Add the elapsed time, in ``n_buckets`` slices of the time limit, to a Discrete state::
+
+        obs' = obs * n_buckets + bucket(elapsed steps)
+
+    With the time limit part of the state, running out of time is a real terminal event (no
+    state after it to bootstrap from), and a policy can depend on the time left: on
+    FrozenLake8x8 the time-dependent optimum is 0.913 where the best stationary policy
+    reaches 0.886.
+
+    >>> env = TimeBuckets(gym.make("FrozenLake8x8-v1"), n_buckets=4)
+    >>> env.observation_space
+    Discrete(256)
+    """
+
+    def __init__(self, env: gym.Env, n_buckets: int):
+        self.max_episode_steps = time_limit(env)
+        _check_buckets(n_buckets, self.max_episode_steps)
+        if not isinstance(env.observation_space, gym.spaces.Discrete):
+            raise TypeError(
+                f"time buckets need a Discrete observation space, got {env.observation_space}"
+            )
+        gym.utils.RecordConstructorArgs.__init__(self, n_buckets=n_buckets)
+        gym.ObservationWrapper.__init__(self, env)
+        self.n_buckets = int(n_buckets)
+        self.elapsed_steps = 0
+        self.observation_space = gym.spaces.Discrete(env.observation_space.n * self.n_buckets)
+
+    def reset(self, *, seed=None, options=None):
+        self.elapsed_steps = 0
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action):
+        self.elapsed_steps += 1
+        return super().step(action)
+
+    def observation(self, observation) -> int:
+        bucket = time_bucket(self.elapsed_steps, self.max_episode_steps, self.n_buckets)
+        return int(observation) * self.n_buckets + int(bucket)
+
+
+class VectorTimeBuckets(gym.vector.VectorWrapper):
+    """:class:`TimeBuckets` for a same-step-autoreset vector env: ``info["final_obs"]``
+    carries the time at which each episode ended, the new episodes start at bucket 0."""
+
+    def __init__(self, env: gym.vector.VectorEnv, n_buckets: int):
+        self.max_episode_steps = getattr(env.unwrapped, "max_episode_steps", None)
+        _check_buckets(n_buckets, self.max_episode_steps)
+        super().__init__(env)
+        self.n_buckets = int(n_buckets)
+        self.elapsed_steps = np.zeros(env.num_envs, dtype=np.int64)
+        self.single_observation_space = gym.spaces.Discrete(
+            env.single_observation_space.n * self.n_buckets
+        )
+        self.observation_space = gym.vector.utils.batch_space(
+            self.single_observation_space, env.num_envs
+        )
+
+    def _with_time(self, obs):
+        bucket = time_bucket(self.elapsed_steps, self.max_episode_steps, self.n_buckets)
+        return np.asarray(obs) * self.n_buckets + bucket
+
+    def reset(self, *, seed=None, options=None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        self.elapsed_steps[:] = 0
+        return self._with_time(obs), infos
+
+    def step(self, actions):
+        obs, rewards, terminations, truncations, infos = self.env.step(actions)
+        self.elapsed_steps += 1
+        if "final_obs" in infos:
+            infos = {**infos, "final_obs": self._with_time(infos["final_obs"])}
+        self.elapsed_steps[terminations | truncations] = 0
+        return self._with_time(obs), rewards, terminations, truncations, infos

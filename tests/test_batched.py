@@ -135,3 +135,11 @@ def test_n_steps_must_be_a_multiple_of_the_envs_per_run():
 def test_a_vector_env_with_box_spaces_is_refused():
     with pytest.raises(TypeError, match="Discrete single_observation_space starting at 0, got Box"):
         batched_q_learning(PendulumVectorEnv(2), QLearningConfig(), seeds=[0], progress=False)
+
+
+def test_first_tie_breaking_also_replays_the_scalar_loop():
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    config = QLearningConfig(n_steps=5_000, random_ties=False)
+    scalar = q_learning(env, config, seed=1, progress=False)
+    batched = batched_q_learning(TabularVectorEnv(env, 1), config, seeds=[1], progress=False)
+    assert batched.q_tables[0].tobytes() == scalar.q_table.tobytes()

@@ -7,6 +7,7 @@ from tabq.evaluation import (
     EpisodeTest,
     ExactTest,
     VectorEpisodeTest,
+    bootstrap_ci,
     greedy_returns,
     keep_best,
     success_rate,
@@ -127,3 +128,27 @@ def test_vector_episode_test_scores_each_run_on_new_episodes():
     assert first.shape == (2,) and first[0] == first[1]  # same episodes for both runs
     assert first[0] != second[0]
     assert abs(first[0] - 0.74) < 0.1
+
+
+def test_bootstrap_ci_of_identical_seeds_is_that_value():
+    low, high = bootstrap_ci(np.full(10, 0.7))
+    assert low == high == 0.7
+
+
+def test_bootstrap_ci_brackets_the_mean_and_narrows_with_more_seeds():
+    rng = np.random.default_rng(0)
+    few, many = rng.normal(size=10), rng.normal(size=1_000)
+    few_low, few_high = bootstrap_ci(few)
+    many_low, many_high = bootstrap_ci(many)
+    assert few_low < few.mean() < few_high
+    assert many_low < many.mean() < many_high
+    assert many_high - many_low < (few_high - few_low) / 3
+    # about 1.96 standard errors either side for a normal sample
+    assert (many_high - many_low) / 2 == pytest.approx(1.96 * many.std() / np.sqrt(1_000), rel=0.1)
+
+
+def test_bootstrap_ci_works_per_column_and_needs_two_seeds():
+    low, high = bootstrap_ci(np.array([[0.0, 1.0], [1.0, 1.0], [2.0, 1.0]]))
+    assert low.shape == (2,) and high[1] == low[1] == 1.0
+    with pytest.raises(ValueError, match="at least 2 seeds, got 1"):
+        bootstrap_ci(np.array([1.0]))

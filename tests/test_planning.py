@@ -4,11 +4,13 @@ import pytest
 
 from tabq.evaluation import greedy_returns
 from tabq.planning import (
+    bellman_backup,
     greedy_policy,
     greedy_return,
     optimal_return,
     policy_values,
     tabular_model,
+    time_bucket_greedy_return,
     value_iteration,
 )
 
@@ -127,3 +129,23 @@ def test_a_transition_table_that_does_not_sum_to_one_is_refused():
 def test_greedy_return_refuses_a_q_table_that_does_not_fit(q_table, message):
     with pytest.raises(ValueError, match=message):
         greedy_return(tabular_model(gym.make("FrozenLake-v1")), q_table)
+
+
+def test_a_time_aware_table_with_a_bucket_per_step_reaches_the_time_dependent_optimum():
+    # Q_h for h steps left, h = 200 - t, laid out as TimeBuckets does with 200 buckets
+    model = tabular_model(gym.make("FrozenLake8x8-v1"))
+    q_by_steps_left = [np.zeros((64, 4))]
+    for _ in range(200):
+        q_by_steps_left.append(bellman_backup(model, q_by_steps_left[-1].max(axis=1), 1.0))
+    time_aware = np.stack([q_by_steps_left[200 - t] for t in range(200)], axis=1)  # (64, 200, 4)
+    success = time_bucket_greedy_return(model, time_aware.reshape(64 * 200, 4), n_buckets=200)
+    assert success == pytest.approx(optimal_return(model), abs=1e-12)
+    assert success == pytest.approx(0.9132, abs=5e-5)
+
+
+def test_one_time_bucket_is_the_stationary_greedy_return():
+    model = tabular_model(gym.make("FrozenLake8x8-v1"))
+    q_table = value_iteration(model, 0.999)
+    assert time_bucket_greedy_return(model, q_table, 1) == pytest.approx(
+        greedy_return(model, q_table), abs=1e-12
+    )

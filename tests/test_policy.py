@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tabq.policy import ExponentialDecay, epsilon_greedy_action, greedy_action
+from tabq.policy import ExponentialDecay, LinearDecay, epsilon_greedy_action, greedy_action
 
 
 def test_greedy_action_picks_the_unique_maximum(rng):
@@ -111,3 +111,26 @@ def test_one_row_and_a_batch_pick_the_same_tied_action_for_the_same_keys(rng):
     batch = greedy_action(q_values, keys)
     rows = [int(greedy_action(q_values[i], keys[i])) for i in range(500)]
     assert batch.tolist() == rows
+
+
+def test_linear_decay_follows_its_formula():
+    schedule = LinearDecay(start=1.0, floor=0.2, n_steps=4)
+    # 1 - 0.8 * t / 4: 1.0, 0.8, 0.6, 0.4, then the floor
+    assert [round(schedule(t), 10) for t in range(6)] == [1.0, 0.8, 0.6, 0.4, 0.2, 0.2]
+    assert schedule.steps_to_floor == 4
+
+
+def test_linear_decay_refuses_bad_input():
+    with pytest.raises(ValueError, match="n_steps must be a positive integer, got 0"):
+        LinearDecay(n_steps=0)
+    with pytest.raises(ValueError, match="epsilon floor must not exceed start"):
+        LinearDecay(start=0.1, floor=0.5)
+
+
+def test_random_ties_off_is_np_argmax(rng):
+    q_values = rng.integers(0, 2, size=(200, 4)).astype(float)
+    keys = rng.random((200, 4))
+    np.testing.assert_array_equal(
+        greedy_action(q_values, keys, random_ties=False), np.argmax(q_values, axis=1)
+    )
+    assert int(greedy_action(np.zeros(4), rng, random_ties=False)) == 0

@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from tabq.planning import greedy_return, tabular_model
-from tabq.presets import PRESETS, CheckpointTest, EnvConfig, get_preset, train_preset
+from tabq.policy import LinearDecay
+from tabq.presets import (
+    PRESETS,
+    CheckpointTest,
+    EnvConfig,
+    get_preset,
+    learning_config_from_dict,
+    train_preset,
+)
 from tabq.wrappers import gaussian_kernel_torques
 
 
@@ -90,3 +98,19 @@ def test_the_vector_env_of_every_preset_has_the_same_spaces(name):
     env = env_config.make()
     assert vector_env.single_observation_space == env.observation_space
     assert vector_env.single_action_space == env.action_space
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_learning_config_survives_json(name):
+    learning = get_preset(name).learning
+    restored = learning_config_from_dict(json.loads(json.dumps(dataclasses.asdict(learning))))
+    assert restored == learning
+
+
+def test_a_linear_schedule_survives_json_too():
+    learning = dataclasses.replace(
+        get_preset("frozenlake").learning, epsilon=LinearDecay(1.0, 0.05, 10_000)
+    )
+    assert (
+        learning_config_from_dict(json.loads(json.dumps(dataclasses.asdict(learning)))) == learning
+    )

@@ -6,18 +6,21 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from tabq.vector_envs import PendulumVectorEnv
+from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
     AngleFeatures,
     BoxBins,
     DiscreteActions,
     DiscretizeBox,
+    TimeBuckets,
     VectorAngleFeatures,
     VectorDiscreteActions,
     VectorDiscretizeBox,
+    VectorTimeBuckets,
     angle_features,
     bin_indices,
     gaussian_kernel_torques,
+    time_bucket,
 )
 
 PENDULUM_BINS = BoxBins(low=[-1, -1, -8], high=[1, 1, 8], bins=(10, 10, 10))
@@ -238,3 +241,38 @@ def test_vector_angle_features_transform_the_final_observations_too():
     np.testing.assert_array_equal(
         obs, bin_indices(angle_features(raw._observations()), envs.box_bins)
     )
+
+
+def test_time_buckets_encode_the_elapsed_time():
+    env = TimeBuckets(gym.make("FrozenLake-v1", is_slippery=False), n_buckets=4)  # 100 steps
+    assert env.observation_space == gym.spaces.Discrete(64)
+    obs, _ = env.reset(seed=0)
+    assert obs == 0 * 4 + 0
+    for step in range(1, 100):
+        obs, *_ = env.step(0)  # LEFT: stays on tile 0
+        assert obs == time_bucket(step, 100, 4) == min(3, step * 4 // 100)
+
+
+def test_vector_time_buckets_match_the_single_env_wrapper():
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    vector = VectorTimeBuckets(TabularVectorEnv(env, 1), n_buckets=10)
+    single = TimeBuckets(gym.make("FrozenLake-v1", is_slippery=False), n_buckets=10)
+    obs, _ = vector.reset(seed=0)
+    assert obs[0] == single.reset(seed=0)[0]
+    actions = [2, 2, 1, 1, 1, 2] + [0] * 120  # to the goal in 6 steps, then LEFT until truncation
+    for action in actions:
+        obs, _, terminated, truncated, infos = vector.step(np.array([action]))
+        single_obs, _, single_terminated, single_truncated, _ = single.step(action)
+        if terminated[0] or truncated[0]:
+            assert infos["final_obs"][0] == single_obs
+            single_obs, _ = single.reset()
+        assert obs[0] == single_obs
+
+
+def test_time_buckets_need_a_time_limit_and_discrete_states():
+    with pytest.raises(ValueError, match="need an env with a time limit"):
+        TimeBuckets(gym.make("FrozenLake-v1", max_episode_steps=None).unwrapped, n_buckets=4)
+    with pytest.raises(ValueError, match="n_buckets must be a positive integer, got 0"):
+        TimeBuckets(gym.make("FrozenLake-v1"), n_buckets=0)
+    with pytest.raises(TypeError, match="Discrete observation space"):
+        TimeBuckets(gym.make("Pendulum-v1"), n_buckets=4)

@@ -1,0 +1,111 @@
+"""Measure every preset and the throughput, and write README's results section.
+
+    python benchmarks/results_table.py [--seeds 5] [--blog-seeds 3]
+
+Runs ``preset_quality.measure_preset`` for each preset and ``throughput.measure`` for
+FrozenLake and Pendulum, then replaces the text between the ``results:begin`` and
+``results:end`` markers of README.md with tables built from those numbers (nothing in them
+is typed by hand). The external anchors (RL Baselines3 Zoo's published scores, a
+dynamic-programming ceiling) are quoted as such. About 6 minutes on two cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import numpy as np
+from preset_quality import measure_preset
+from throughput import measure
+
+from tabq.files import write_atomically
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+PENDULUM_ANCHORS = (
+    "RL Baselines3 Zoo (published): TQC −151.3, TD3 −151.9, SAC −157.0, "
+    "PPO −172.2; a dynamic-programming ceiling about −138"
+)
+
+
+def spread(values, digits: int) -> str:
+    values = np.asarray(values)
+    return (
+        f"{values.mean():.{digits}f} (min {values.min():.{digits}f}, max {values.max():.{digits}f})"
+    ).replace("-", "−")
+
+
+def preset_rows(n_seeds: int, n_blog_seeds: int, n_episodes: int) -> list[str]:
+    rows = [
+        "| preset | score on fresh seeds: mean over training seeds (min, max) | reference "
+        "| training a seed |",
+        "| --- | --- | --- | --- |",
+    ]
+    for name in ("frozenlake", "frozenlake8x8", "pendulum-blog", "pendulum"):
+        seeds = n_blog_seeds if name == "pendulum-blog" else n_seeds
+        figures = measure_preset(
+            name, seeds, n_episodes, report=lambda line: print(line, flush=True)
+        )
+        seconds = f"{np.mean(figures['seconds']):.1f} s"
+        if figures["optimum"] is not None:
+            score = f"exact success {spread(figures['scores'], 4)}, {seeds} seeds"
+            reference = f"optimum within the time limit {figures['optimum']:.4f}"
+        else:
+            score = f"mean return {spread(figures['scores'], 1)}, {seeds} seeds"
+            reference = (
+                f"its own best test claims {spread(figures['best_test'], 1)}"
+                if name == "pendulum-blog"
+                else PENDULUM_ANCHORS
+            )
+        rows.append(f"| `{name}` | {score} | {reference} | {seconds} |")
+    return rows
+
+
+def throughput_rows(n_steps: int, n_repeats: int) -> list[str]:
+    rows = [
+        "| env | loop | env steps/s | × the blog's loop | × the bare loop's time |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for env_name in ("frozenlake", "pendulum"):
+        median = measure(env_name, n_steps, n_repeats)
+        for loop, rate in median.items():
+            rows.append(
+                f"| {env_name} | {loop} | {rate:,.0f} | {rate / median['blog']:.1f} | "
+                f"{median['bare env.step'] / rate:.2f} |"
+            )
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--blog-seeds", type=int, default=3)
+    parser.add_argument("--episodes", type=int, default=500)
+    parser.add_argument("--steps", type=int, default=50_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    lines = [
+        BEGIN,
+        f"Written by `python benchmarks/results_table.py`: each preset trained on seeds 0.., "
+        f"the kept Q-table measured on {args.episodes} fresh episodes of gymnasium's own env "
+        "(and, on FrozenLake, exactly, by policy evaluation on the transition table).",
+        "",
+        *preset_rows(args.seeds, args.blog_seeds, args.episodes),
+        "",
+        f"Throughput, all loops in one run, median of {args.repeats} (see "
+        "`benchmarks/throughput.py` for what each loop is):",
+        "",
+        *throughput_rows(args.steps, args.repeats),
+        END,
+    ]
+    text = README.read_text()
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"{README} has no {BEGIN} ... {END} section to replace")
+    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.DOTALL)
+    write_atomically(README, pattern.sub(lambda _: "\n".join(lines), text).encode())
+    print(f"wrote the results section of {README}")
+
+
+if __name__ == "__main__":
+    main()
