@@ -27,3 +27,10 @@ def test_notebooks_import_tabq_rather_than_define_helpers(path):
     code = "\n".join("".join(cell["source"]) for cell in cells if cell["cell_type"] == "code")
     assert "import tabq" in code or "from tabq" in code
     assert "sys.path" not in code
+
+
+def test_the_readme_results_section_is_generated_by_the_script():
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    section = readme.split("<!-- results:begin -->")[1].split("<!-- results:end -->")[0]
+    assert "Written by `python benchmarks/results_table.py`" in section
+    assert "| `pendulum` |" in section and "| pendulum | tabq batched" in section
