@@ -107,6 +107,7 @@ def main() -> None:
             + f"   median {np.median(seconds):.2f} s",
             flush=True,
         )
+    ten_frozenlake8x8_runs()
 
 
 if __name__ == "__main__":

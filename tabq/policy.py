@@ -96,6 +96,14 @@ def epsilon_greedy_action(
     return np.where(explore, random_actions, greedy)
 
 
+def _check_start_and_floor(start, floor) -> None:
+    for name, value in (("start", start), ("floor", floor)):
+        if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+            raise ValueError(f"epsilon {name} must be a number in [0, 1], got {value!r}")
+    if floor > start:
+        raise ValueError(f"epsilon floor must not exceed start, got floor {floor} > start {start}")
+
+
 @dataclass(frozen=True)
 class ExponentialDecay:
     """Exploration rate multiplied by ``factor`` each step, down to ``floor``::
@@ -120,16 +128,9 @@ class ExponentialDecay:
     """the smallest epsilon the schedule returns."""
 
     def __post_init__(self) -> None:
-        for name in ("start", "floor"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"epsilon {name} must be a number in [0, 1], got {value!r}")
+        _check_start_and_floor(self.start, self.floor)
         if not (isinstance(self.factor, (int, float)) and 0.0 < self.factor <= 1.0):
             raise ValueError(f"epsilon factor must be a number in (0, 1], got {self.factor!r}")
-        if self.floor > self.start:
-            raise ValueError(
-                f"epsilon floor must not exceed start, got floor {self.floor} > start {self.start}"
-            )
 
     def __call__(self, step: int) -> float:
         return max(self.floor, self.start * self.factor**step)
@@ -163,14 +164,7 @@ class LinearDecay:
     """steps to reach the floor (the default: where the blog's exponential schedule does)."""
 
     def __post_init__(self) -> None:
-        for name in ("start", "floor"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"epsilon {name} must be a number in [0, 1], got {value!r}")
-        if self.floor > self.start:
-            raise ValueError(
-                f"epsilon floor must not exceed start, got floor {self.floor} > start {self.start}"
-            )
+        _check_start_and_floor(self.start, self.floor)
         if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
             raise ValueError(f"n_steps must be a positive integer, got {self.n_steps!r}")
 
