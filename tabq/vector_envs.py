@@ -152,9 +152,11 @@ class TabularVectorEnv(_SameStepVectorEnv):
         truncations = self._truncations(terminations)
 
         done = terminations | truncations
-        infos = {"final_obs": next_states.copy(), "_final_obs": done}
-        self.states = np.where(done, self._initial_states(reset_uniforms[:, 0]), next_states)
-        self.elapsed_steps[done] = 0
+        infos = {"final_obs": next_states, "_final_obs": done}
+        self.states = next_states.copy()
+        if done.any():
+            self.states[done] = self._initial_states(reset_uniforms[done, 0])
+            self.elapsed_steps[done] = 0
         return self.states.copy(), rewards, terminations, truncations, infos
 
 
