@@ -190,14 +190,15 @@ def batched_q_learning(
         next_obs, rewards, terminated, truncated, infos = vector_env.step(actions)
 
         done = terminated | truncated
-        last_obs = np.where(done, infos["final_obs"], next_obs) if done.any() else next_obs
-        ends_bootstrap = terminated | truncated if config.truncation_is_terminal else terminated
+        any_done = done.any()
+        last_obs = np.where(done, infos["final_obs"], next_obs) if any_done else next_obs
+        ends_bootstrap = done if config.truncation_is_terminal else terminated
         targets = td_target(rewards, q_tables[runs, last_obs].max(axis=1), ends_bootstrap, gamma)
         _mean_target_update(q_tables, runs, obs, actions, targets, alpha, scratch)
 
         episode_return += rewards
         episode_length += 1
-        if done.any():
+        if any_done:
             ended = np.flatnonzero(done)
             ended_runs.append(runs[ended])
             ended_returns.append(episode_return[ended])
