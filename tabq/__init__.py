@@ -1,54 +1,37 @@
 """tabq: tabular Q-learning, done right.
 
-The package behind the tutorial series: one module per concept, re-exported here.
+The package behind the tutorial series: one module per concept, the names the notebooks,
+the README and the command line use re-exported here, grouped in ``__all__`` by topic.
 """
 
+from importlib.metadata import version
+
 from tabq import plots
-from tabq.batched import BatchedResult, batched_q_learning, sub_env_seeds
+from tabq.batched import BatchedResult, batched_q_learning
+from tabq.config import CheckpointTest, Preset, QLearningConfig
+from tabq.envs import EnvConfig
 from tabq.evaluation import (
     EVALUATION_SEED,
     TEST_SEED,
     BlogTest,
-    EpisodeTest,
     ExactTest,
     VectorEpisodeTest,
     bootstrap_ci,
-    greedy_episode,
     greedy_returns,
     keep_best,
-    success_rate,
-    vector_greedy_returns,
 )
-from tabq.learner import (
-    QLearningConfig,
-    TrainResult,
-    check_discrete_env,
-    q_learning,
-    td_target,
-    td_update,
-)
+from tabq.learner import TrainResult, q_learning, td_target, td_update
 from tabq.planning import (
-    TabularModel,
+    exact_greedy_return,
     greedy_policy,
-    greedy_return,
     optimal_return,
-    policy_values,
     tabular_model,
     time_bucket_greedy_return,
     value_iteration,
 )
-from tabq.policy import ExponentialDecay, LinearDecay, epsilon_greedy_action, greedy_action
-from tabq.presets import (
-    PRESETS,
-    CheckpointTest,
-    EnvConfig,
-    Preset,
-    get_preset,
-    held_out_returns,
-    train_preset,
-    train_runs,
-)
-from tabq.recording import record_frames, record_gif, write_gif
+from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
+from tabq.presets import PRESETS, get_preset, held_out_returns, train_preset, train_runs
+from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
 from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
@@ -58,77 +41,68 @@ from tabq.wrappers import (
     DiscretizeBox,
     TimeBuckets,
     VectorAngleFeatures,
-    VectorDiscreteActions,
     VectorDiscretizeBox,
-    VectorTimeBuckets,
     angle_features,
     bin_indices,
     gaussian_kernel_torques,
 )
 
-__version__ = "0.1.0"
+__version__ = version("tabq")
 
 __all__ = [
-    "TimeBuckets",
-    "VectorTimeBuckets",
-    "time_bucket_greedy_return",
-    "bootstrap_ci",
+    "plots",
+    # choosing actions
+    "ExponentialDecay",
     "LinearDecay",
-    "held_out_returns",
-    "AngleFeatures",
-    "VectorAngleFeatures",
-    "VectorEpisodeTest",
-    "angle_features",
-    "vector_greedy_returns",
+    "greedy_action",
+    # learning
+    "CheckpointTest",
+    "Preset",
+    "QLearningConfig",
+    "TrainResult",
+    "q_learning",
+    "td_target",
+    "td_update",
     "BatchedResult",
+    "batched_q_learning",
+    # envs and wrappers
+    "EnvConfig",
+    "PendulumVectorEnv",
+    "TabularVectorEnv",
+    "AngleFeatures",
     "BoxBins",
     "DiscreteActions",
     "DiscretizeBox",
-    "PendulumVectorEnv",
-    "TabularVectorEnv",
-    "VectorDiscreteActions",
+    "TimeBuckets",
+    "VectorAngleFeatures",
     "VectorDiscretizeBox",
-    "batched_q_learning",
+    "angle_features",
     "bin_indices",
     "gaussian_kernel_torques",
-    "sub_env_seeds",
-    "train_runs",
+    # exact planning
+    "exact_greedy_return",
+    "greedy_policy",
+    "optimal_return",
+    "tabular_model",
+    "time_bucket_greedy_return",
+    "value_iteration",
+    # evaluation and the periodic tests
     "EVALUATION_SEED",
-    "PRESETS",
     "TEST_SEED",
     "BlogTest",
-    "EnvConfig",
-    "EpisodeTest",
     "ExactTest",
-    "ExponentialDecay",
-    "Preset",
-    "QLearningConfig",
-    "Run",
-    "TabularModel",
-    "CheckpointTest",
-    "TrainResult",
-    "check_discrete_env",
-    "epsilon_greedy_action",
-    "get_preset",
-    "greedy_action",
-    "greedy_episode",
-    "greedy_policy",
-    "greedy_return",
+    "VectorEpisodeTest",
+    "bootstrap_ci",
     "greedy_returns",
     "keep_best",
-    "load_run",
-    "optimal_return",
-    "policy_values",
-    "q_learning",
-    "record_frames",
-    "record_gif",
-    "save_run",
-    "write_gif",
-    "plots",
-    "success_rate",
-    "tabular_model",
-    "td_target",
-    "td_update",
+    # presets, run files, GIFs
+    "PRESETS",
+    "get_preset",
+    "held_out_returns",
     "train_preset",
-    "value_iteration",
+    "train_runs",
+    "Run",
+    "load_run",
+    "save_run",
+    "record_gif",
 ]

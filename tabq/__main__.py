@@ -5,25 +5,37 @@
     python -m tabq evaluate RUN.npz [--episodes N] [--seed N]
     python -m tabq record RUN.npz --gif PATH [--episodes N]
 
-Errors print one line (no traceback) and exit with status 2.
+Errors print one line (no traceback) and exit with status 2; Ctrl-C or SIGTERM prints
+one line, writes nothing, and exits with status 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
-from tabq.evaluation import EVALUATION_SEED, greedy_returns, success_rate
-from tabq.planning import greedy_return, optimal_return, tabular_model
-from tabq.presets import PRESETS, get_preset, train_preset
+from tabq.config import MAX_STEPS
+from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, greedy_returns, success_rate
+from tabq.files import check_writable
+from tabq.planning import (
+    exact_greedy_return,
+    optimal_return,
+    tabular_model,
+    time_bucket_greedy_return,
+)
+from tabq.presets import PRESETS, get_preset, train_preset, with_steps
 from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
 
 EXIT_ERROR = 2
+EXIT_INTERRUPTED = 130
+MAX_SEED = 2**63 - 1
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -33,24 +45,25 @@ class _ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
+def _integer(low: int, high: int, what: str):
+    """An argparse type: an integer in [low, high]."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text[:40])
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected {what} up to {high:,}, got {value}")
+        return value
+
+    return parse
 
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
-    return value
+_steps = _integer(1, MAX_STEPS, "a positive integer")
+_episodes = _integer(1, MAX_EVALUATION_EPISODES, "a positive integer")
+_gif_episodes = _integer(1, 1_000, "a positive integer")
+_seed = _integer(0, MAX_SEED, "a non-negative integer")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -64,7 +77,7 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--seed", type=_seed, default=0, help="training seed (default 0)")
     train.add_argument(
         "--steps",
-        type=_positive_int,
+        type=_steps,
         default=None,
         help="environment steps (default: the preset's)",
     )
@@ -73,7 +86,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     train.add_argument(
         "--episodes",
-        type=_positive_int,
+        type=_episodes,
         default=1_000,
         help="held-out evaluation episodes after training (default 1000)",
     )
@@ -81,7 +94,7 @@ def _parser() -> argparse.ArgumentParser:
     evaluate = commands.add_parser("evaluate", help="greedy return of a run on fresh seeds")
     evaluate.add_argument("run", type=Path, help="a run file (.npz)")
     evaluate.add_argument(
-        "--episodes", type=_positive_int, default=1_000, help="episodes (default 1000)"
+        "--episodes", type=_episodes, default=1_000, help="episodes (default 1000)"
     )
     evaluate.add_argument(
         "--seed",
@@ -93,7 +106,7 @@ def _parser() -> argparse.ArgumentParser:
     record = commands.add_parser("record", help="write a GIF of greedy episodes")
     record.add_argument("run", type=Path, help="a run file (.npz)")
     record.add_argument("--gif", type=Path, required=True, help="GIF file to write")
-    record.add_argument("--episodes", type=_positive_int, default=3, help="episodes (default 3)")
+    record.add_argument("--episodes", type=_gif_episodes, default=3, help="episodes (default 3)")
     record.add_argument(
         "--seed",
         type=_seed,
@@ -111,39 +124,58 @@ def _report(run: Run, n_episodes: int, seed: int) -> str:
         f"greedy return over {n_episodes} episodes (seeds from {seed}): "
         f"{returns.mean():.4f} ± {returns.std():.4f}"
     ]
-    success_return = run.env_config.success_return
-    if success_return is not None:
-        lines.append(f"success rate: {success_rate(returns, success_return):.4f}")
+    env_config = run.env_config
+    if env_config.success_return is not None:
+        lines.append(f"success rate: {success_rate(returns, env_config.success_return):.4f}")
     if hasattr(env.unwrapped, "P"):
         model = tabular_model(env)
+        if env_config.time_buckets is None:
+            exact = exact_greedy_return(model, run.q_table)
+        else:
+            exact = time_bucket_greedy_return(model, run.q_table, env_config.time_buckets)
         lines.append(
             f"exact expected return within the {model.horizon}-step limit: "
-            f"{greedy_return(model, run.q_table):.4f} (optimum {optimal_return(model):.4f})"
+            f"{exact:.4f} (optimum {optimal_return(model):.4f})"
         )
     return "\n".join(lines)
 
 
 def _train(args: argparse.Namespace) -> None:
     preset = get_preset(args.preset)
-    out = args.out or Path("runs") / f"{preset.name}-seed{args.seed}.npz"
+    if args.steps is not None:
+        preset = with_steps(preset, args.steps)
+    out = check_writable(args.out or Path("runs") / f"{preset.name}-seed{args.seed}.npz")
     started = time.perf_counter()
-    result = train_preset(preset, seed=args.seed, n_steps=args.steps)
+    result = train_preset(preset, seed=args.seed)
     seconds = time.perf_counter() - started
-    config = preset.to_dict()
-    config["learning"]["n_steps"] = args.steps or preset.learning.n_steps
-    config.update(
-        preset=preset.name,
-        seed=args.seed,
-        train_seconds=round(seconds, 3),
-        best_test_score=None if np.isnan(result.best_score) else result.best_score,
-    )
-    save_run(out, result.best_q_table, config)
+    best_score = None if np.isnan(result.best_score) else result.best_score
+    save_run(out, result.best_q_table, preset, args.seed, best_score)
     print(f"trained {preset.name} (seed {args.seed}) in {seconds:.1f} s; wrote {out}")
     print(_report(load_run(out), args.episodes, EVALUATION_SEED))
 
 
+def _record(args: argparse.Namespace) -> None:
+    if args.gif.exists() and args.run.exists() and args.gif.samefile(args.run):
+        raise ValueError(f"refusing to write the GIF over its own run file {args.run}")
+    check_writable(args.gif)
+    run = load_run(args.run)
+    n_frames = record_gif(
+        run.make_env(render_mode="rgb_array"), run.q_table, args.gif, args.episodes, args.seed
+    )
+    print(f"wrote {args.gif}: {args.episodes} episodes, {n_frames} frames")
+
+
+class _Terminated(Exception):
+    """SIGTERM, raised where the program is so that cleanup runs."""
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         if args.command == "presets":
             for preset in PRESETS.values():
@@ -153,18 +185,14 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "evaluate":
             print(_report(load_run(args.run), args.episodes, args.seed))
         elif args.command == "record":
-            run = load_run(args.run)
-            n_frames = record_gif(
-                run.make_env(render_mode="rgb_array"),
-                run.q_table,
-                args.gif,
-                args.episodes,
-                args.seed,
-            )
-            print(f"wrote {args.gif}: {args.episodes} episodes, {n_frames} frames")
-    except (ValueError, TypeError, OSError) as error:
+            _record(args)
+    except (ValueError, TypeError, OSError, gym.error.Error) as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_ERROR
+    except (KeyboardInterrupt, _Terminated):
+        # on a line of its own, whatever state the progress bar was left in
+        print("\ninterrupted; nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return 0
 
 

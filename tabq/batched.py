@@ -180,53 +180,60 @@ def batched_q_learning(
     test_steps, test_scores = [], []
 
     obs, _ = vector_env.reset(seed=sub_env_seeds(seeds, envs_per_run))
-    bar = tqdm(total=config.n_steps, disable=not progress, desc="batched Q-learning", unit="step")
-    for batch_step in range(config.n_steps // envs_per_run):
-        step = batch_step * envs_per_run  # environment steps each run has taken so far
-        epsilon = config.epsilon(step)
-        uniforms = exploration.next().reshape(n_envs, n_actions + 2)
-        actions = epsilon_greedy_action(q_tables[runs, obs], epsilon, uniforms, config.random_ties)
-
-        next_obs, rewards, terminated, truncated, infos = vector_env.step(actions)
-
-        done = terminated | truncated
-        any_done = done.any()
-        last_obs = np.where(done, infos["final_obs"], next_obs) if any_done else next_obs
-        ends_bootstrap = done if config.truncation_is_terminal else terminated
-        targets = td_target(rewards, q_tables[runs, last_obs].max(axis=1), ends_bootstrap, gamma)
-        _mean_target_update(q_tables, runs, obs, actions, targets, alpha, scratch)
-
-        episode_return += rewards
-        episode_length += 1
-        if any_done:
-            ended = np.flatnonzero(done)
-            ended_runs.append(runs[ended])
-            ended_returns.append(episode_return[ended])
-            ended_lengths.append(episode_length[ended])
-            ended_steps.append(np.full(len(ended), step + envs_per_run))
-            episode_return[ended], episode_length[ended] = 0.0, 0
-        obs = next_obs
-
-        steps_done = step + envs_per_run
-        if (
-            callback is not None
-            and steps_done // config.callback_freq > step // config.callback_freq
-        ):
-            scores = np.asarray(callback(q_tables), dtype=float)
-            if scores.shape != (n_runs,):
-                raise ValueError(f"callback must return {n_runs} scores, got shape {scores.shape}")
-            test_steps.append(steps_done)
-            test_scores.append(scores)
-            best_scores = keep_best(best_q_tables, best_scores, q_tables, scores)
-        if progress and steps_done // PROGRESS_EVERY > step // PROGRESS_EVERY:
-            bar.update(steps_done - bar.n)
-            bar.set_postfix(
-                epsilon=epsilon,
-                best_test=np.max(best_scores) if test_scores else np.nan,
-                refresh=False,
+    with tqdm(
+        total=config.n_steps, disable=not progress, desc="batched Q-learning", unit="step"
+    ) as bar:
+        for batch_step in range(config.n_steps // envs_per_run):
+            step = batch_step * envs_per_run  # environment steps each run has taken so far
+            epsilon = config.epsilon(step)
+            uniforms = exploration.next().reshape(n_envs, n_actions + 2)
+            actions = epsilon_greedy_action(
+                q_tables[runs, obs], epsilon, uniforms, config.random_ties
             )
-    bar.update(config.n_steps - bar.n)
-    bar.close()
+
+            next_obs, rewards, terminated, truncated, infos = vector_env.step(actions)
+
+            done = terminated | truncated
+            any_done = done.any()
+            last_obs = np.where(done, infos["final_obs"], next_obs) if any_done else next_obs
+            ends_bootstrap = done if config.truncation_is_terminal else terminated
+            targets = td_target(
+                rewards, q_tables[runs, last_obs].max(axis=1), ends_bootstrap, gamma
+            )
+            _mean_target_update(q_tables, runs, obs, actions, targets, alpha, scratch)
+
+            episode_return += rewards
+            episode_length += 1
+            if any_done:
+                ended = np.flatnonzero(done)
+                ended_runs.append(runs[ended])
+                ended_returns.append(episode_return[ended])
+                ended_lengths.append(episode_length[ended])
+                ended_steps.append(np.full(len(ended), step + envs_per_run))
+                episode_return[ended], episode_length[ended] = 0.0, 0
+            obs = next_obs
+
+            steps_done = step + envs_per_run
+            if (
+                callback is not None
+                and steps_done // config.callback_freq > step // config.callback_freq
+            ):
+                scores = np.asarray(callback(q_tables), dtype=float)
+                if scores.shape != (n_runs,):
+                    raise ValueError(
+                        f"callback must return {n_runs} scores, got shape {scores.shape}"
+                    )
+                test_steps.append(steps_done)
+                test_scores.append(scores)
+                best_scores = keep_best(best_q_tables, best_scores, q_tables, scores)
+            if progress and steps_done // PROGRESS_EVERY > step // PROGRESS_EVERY:
+                bar.update(steps_done - bar.n)
+                bar.set_postfix(
+                    epsilon=epsilon,
+                    best_test=np.max(best_scores) if test_scores else np.nan,
+                    refresh=False,
+                )
+        bar.update(config.n_steps - bar.n)
 
     ended_runs = np.concatenate(ended_runs) if ended_runs else np.zeros(0, dtype=np.int64)
     per_run = [ended_runs == run for run in range(n_runs)]

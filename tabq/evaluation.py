@@ -15,11 +15,13 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from tabq.planning import greedy_return, tabular_model
+from tabq.checks import check_discrete_env, check_int, check_q_table, check_real
+from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import greedy_action
 
 __all__ = [
     "EVALUATION_SEED",
+    "MAX_EVALUATION_EPISODES",
     "TEST_SEED",
     "bootstrap_ci",
     "BlogTest",
@@ -37,6 +39,8 @@ EVALUATION_SEED = 1_000_003
 """The default first seed of held-out evaluations: far from the small training seeds."""
 TEST_SEED = 2_000_003
 """Periodic tests during training of seed ``s`` use ``TEST_SEED + s``: apart from both."""
+MAX_EVALUATION_EPISODES = 1_000_000
+"""The most episodes one evaluation plays (their returns are held in memory)."""
 
 
 def greedy_returns(
@@ -54,13 +58,8 @@ def greedy_returns(
     Raises:
         ValueError: if ``n_episodes < 1`` or the Q-table does not fit the env.
     """
-    if isinstance(n_episodes, bool) or not isinstance(n_episodes, (int, np.integer)):
-        raise TypeError(f"n_episodes must be an integer, got {n_episodes!r}")
-    if n_episodes < 1:
-        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
-    expected_shape = (int(env.observation_space.n), int(env.action_space.n))
-    if q_table.shape != expected_shape:
-        raise ValueError(f"Q-table shape {q_table.shape} does not match the env's {expected_shape}")
+    n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
+    check_q_table(q_table, check_discrete_env(env))
     rng = np.random.default_rng(seed)
     returns = np.zeros(n_episodes)
     obs, _ = env.reset(seed=seed)
@@ -116,6 +115,8 @@ def bootstrap_ci(
     Returns:
         ``(low, high)``, each of shape ``values.shape[1:]``.
     """
+    check_real("confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
+    check_int("n_resamples", n_resamples, 1, 1_000_000)
     values = np.asarray(values, dtype=float)
     if values.ndim < 1 or len(values) < 2:
         raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {len(values)}")
@@ -164,8 +165,7 @@ class BlogTest:
     """
 
     def __init__(self, env: gym.Env, n_steps: int = 1_000, seed: int = EVALUATION_SEED):
-        if n_steps < 1:
-            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        check_int("n_steps", n_steps, 1)
         self.env, self.n_steps, self.seed = env, n_steps, seed
         self._rng = np.random.default_rng(seed)
         self._obs = None
@@ -194,8 +194,7 @@ class EpisodeTest:
     """
 
     def __init__(self, env: gym.Env, n_episodes: int = 100, seed: int = EVALUATION_SEED):
-        if n_episodes < 1:
-            raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+        check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
         self.env, self.n_episodes = env, n_episodes
         self._seeds = np.random.SeedSequence(seed)
 
@@ -225,6 +224,8 @@ def vector_greedy_returns(
         Shape (R, n) (or (n,) for one table).
     """
     stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
+    n_states = vector_env.single_observation_space.n
+    check_q_table(stacked, (n_states, vector_env.single_action_space.n), stacked=True)
     n_runs, n_envs = len(stacked), vector_env.num_envs
     if n_envs % n_runs:
         raise ValueError(f"{n_envs} sub-envs do not split evenly among {n_runs} Q-tables")
@@ -256,6 +257,11 @@ class VectorEpisodeTest:
     """
 
     def __init__(self, vector_env: gym.vector.VectorEnv, n_runs: int, seed: int = TEST_SEED):
+        n_runs = check_int("n_runs", n_runs, 1, vector_env.num_envs)
+        if vector_env.num_envs % n_runs:
+            raise ValueError(
+                f"{vector_env.num_envs} sub-envs do not split evenly into {n_runs} runs"
+            )
         self.vector_env, self.n_runs = vector_env, n_runs
         self.n_episodes = vector_env.num_envs // n_runs
         self._next_seed = seed
@@ -279,4 +285,4 @@ class ExactTest:
         self.gamma = gamma
 
     def __call__(self, q_table: np.ndarray) -> float:
-        return greedy_return(self.model, q_table, self.gamma)
+        return exact_greedy_return(self.model, q_table, self.gamma)

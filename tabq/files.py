@@ -1,20 +1,61 @@
-"""Atomic file writes: a reader never sees a half-written file."""
+"""Atomic file writes that only ever replace a regular file.
+
+A reader never sees a half-written file, and a write never replaces what is not a result
+file: a device, a FIFO, a directory or a symlink at the path is refused (a symlink is not
+followed: replacing the link would cut it, following it would write where the name does
+not say). An existing file keeps its permission bits; a new one gets ``0o666`` less the
+umask, as ``open`` would give it.
+"""
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["write_atomically"]
+__all__ = ["check_writable", "write_atomically"]
+
+
+def check_writable(path: str | Path) -> Path:
+    """Check, before any work, that :func:`write_atomically` can write ``path``.
+
+    Raises:
+        ValueError: if ``path`` is a directory, a symlink or another non-regular file, or a
+            folder on its way is a file.
+        PermissionError: if its folder (or the first existing one above) is not writable.
+    """
+    path = Path(path)
+    if path.is_symlink():
+        raise ValueError(f"refusing to write {path}: it is a symlink")
+    if path.exists() and not path.is_file():
+        kind = "a directory" if path.is_dir() else "not a regular file"
+        raise ValueError(f"refusing to write {path}: it is {kind}")
+    folder = path.parent
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        raise ValueError(f"cannot write {path}: {folder} is a file, not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise PermissionError(f"cannot write {path}: {folder} is not writable")
+    return path
+
+
+def _new_file_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def write_atomically(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder, flushed to
     disk and then renamed over ``path`` (``os.replace`` is atomic). If anything fails or
     is interrupted on the way, ``path`` keeps its old content and no temporary is left.
+
+    Raises:
+        ValueError, PermissionError: see :func:`check_writable`.
     """
-    path = Path(path)
+    path = check_writable(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -22,7 +63,14 @@ def write_atomically(path: str | Path, data: bytes) -> Path:
             file.write(data)
             file.flush()
             os.fsync(file.fileno())
-        os.chmod(temporary, 0o644)  # mkstemp makes it private; a result file is not
+        try:
+            mode = stat.S_IMODE(os.stat(path, follow_symlinks=False).st_mode)
+        except FileNotFoundError:
+            mode = _new_file_mode()
+        os.chmod(temporary, mode)  # mkstemp makes it private
+        # between the check and here the path may have changed: look once more
+        if os.path.islink(path) or (os.path.exists(path) and not os.path.isfile(path)):
+            raise ValueError(f"refusing to write {path}: it is no longer a regular file")
         os.replace(temporary, path)
     finally:
         if os.path.exists(temporary):

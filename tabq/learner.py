@@ -19,19 +19,19 @@ The TD target and the update are written once, on numpy arrays, in :func:`td_tar
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
+from tabq.checks import check_discrete_env, check_int
+from tabq.config import QLearningConfig
 from tabq.evaluation import keep_best
-from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
+from tabq.policy import greedy_action
 
 __all__ = [
-    "QLearningConfig",
     "TrainResult",
-    "check_discrete_env",
     "q_learning",
     "td_target",
     "td_update",
@@ -73,61 +73,6 @@ def td_update(q_value, target, alpha: float):
     return q_value + alpha * (target - q_value)
 
 
-def _require_number(name: str, value, low: float, high: float, low_open: bool) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    above_low = value > low if low_open else value >= low
-    if not (above_low and value <= high):
-        bracket = "(" if low_open else "["
-        raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value!r}")
-
-
-def _require_positive_int(name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
-    if value < 1:
-        raise ValueError(f"{name} must be >= 1, got {value}")
-
-
-@dataclass(frozen=True)
-class QLearningConfig:
-    """The hyperparameters of tabular Q-learning. Defaults are the blog's FrozenLake run."""
-
-    alpha: float = 0.1
-    """learning rate, in (0, 1]."""
-    gamma: float = 0.99
-    """discount factor, in [0, 1]."""
-    n_steps: int = 100_000
-    """environment steps to train for (all episodes together)."""
-    epsilon: ExponentialDecay | LinearDecay = field(default_factory=ExponentialDecay)
-    """exploration rate as a function of the step."""
-    random_ties: bool = True
-    """break ties among greedy actions uniformly at random; False takes ``np.argmax``'s
-    first tied action (to measure what random tie-breaking is worth)."""
-    truncation_is_terminal: bool = False
-    """the blog's choice: a time-limit truncation ends the bootstrap like a terminal state.
-    False (correct) bootstraps from the state reached when time ran out."""
-    callback_freq: int = 5_000
-    """steps between two calls of the callback (the periodic greedy test)."""
-
-    def __post_init__(self) -> None:
-        _require_number("alpha", self.alpha, 0.0, 1.0, low_open=True)
-        _require_number("gamma", self.gamma, 0.0, 1.0, low_open=False)
-        _require_positive_int("n_steps", self.n_steps)
-        _require_positive_int("callback_freq", self.callback_freq)
-        if not isinstance(self.epsilon, (ExponentialDecay, LinearDecay)):
-            raise TypeError(
-                "epsilon must be an ExponentialDecay or a LinearDecay, "
-                f"got {type(self.epsilon).__name__}"
-            )
-        if not isinstance(self.random_ties, bool):
-            raise TypeError(f"random_ties must be a bool, got {self.random_ties!r}")
-        if not isinstance(self.truncation_is_terminal, bool):
-            raise TypeError(
-                f"truncation_is_terminal must be a bool, got {self.truncation_is_terminal!r}"
-            )
-
-
 @dataclass
 class TrainResult:
     """What a training run produced."""
@@ -146,28 +91,6 @@ class TrainResult:
     """the steps at which the callback ran."""
     test_scores: np.ndarray
     """the score it returned at each of them."""
-
-
-def check_discrete_env(env: gym.Env) -> tuple[int, int]:
-    """Check that an env is tabular and return ``(n_states, n_actions)``.
-
-    Raises:
-        TypeError: if the observation or action space is not ``gymnasium.spaces.Discrete``,
-            naming the wrapper that would make it so.
-    """
-    fixes = {
-        "observation": "gymnasium.wrappers.DiscretizeObservation",
-        "action": "gymnasium.wrappers.DiscretizeAction",
-    }
-    for kind, space in (("observation", env.observation_space), ("action", env.action_space)):
-        if not isinstance(space, gym.spaces.Discrete):
-            raise TypeError(
-                f"tabular Q-learning needs a Discrete {kind} space, got {space}; "
-                f"wrap the env in a discretizing wrapper such as {fixes[kind]}"
-            )
-        if space.start != 0:
-            raise ValueError(f"the {kind} space must start at 0, got {space}")
-    return int(env.observation_space.n), int(env.action_space.n)
 
 
 def q_learning(
@@ -196,6 +119,9 @@ def q_learning(
         progress: show a tqdm bar with the mean return, epsilon and the best test score.
     """
     n_states, n_actions = check_discrete_env(env)
+    if not isinstance(config, QLearningConfig):
+        raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
+    seed = check_int("seed", seed, 0)
     rng = np.random.default_rng(seed)
     q_table = np.zeros((n_states, n_actions))
     best_q_table, best_score = q_table.copy(), -np.inf
@@ -204,48 +130,47 @@ def q_learning(
 
     obs, _ = env.reset(seed=seed)
     episode_return, episode_length = 0.0, 0
-    bar = tqdm(total=config.n_steps, disable=not progress, desc="Q-learning", unit="step")
-    for step in range(config.n_steps):
-        epsilon = config.epsilon(step)
-        # one draw a step, used as tabq.epsilon_greedy_action documents (explore?, which
-        # random action, tie keys), so the batched engine can replay the same stream
-        uniforms = rng.random(n_actions + 2)
-        if uniforms[0] < epsilon:
-            action = int(uniforms[1] * n_actions)
-        else:
-            action = int(greedy_action(q_table[obs], uniforms[2:], config.random_ties))
+    with tqdm(total=config.n_steps, disable=not progress, desc="Q-learning", unit="step") as bar:
+        for step in range(config.n_steps):
+            epsilon = config.epsilon(step)
+            # one draw a step, used as tabq.epsilon_greedy_action documents (explore?, which
+            # random action, tie keys), so the batched engine can replay the same stream
+            uniforms = rng.random(n_actions + 2)
+            if uniforms[0] < epsilon:
+                action = int(uniforms[1] * n_actions)
+            else:
+                action = int(greedy_action(q_table[obs], uniforms[2:], config.random_ties))
 
-        next_obs, reward, terminated, truncated, _ = env.step(action)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
 
-        ends_bootstrap = terminated or (truncated and config.truncation_is_terminal)
-        target = td_target(reward, q_table[next_obs].max(), ends_bootstrap, gamma)
-        q_table[obs, action] = td_update(q_table[obs, action], target, alpha)
+            ends_bootstrap = terminated or (truncated and config.truncation_is_terminal)
+            target = td_target(reward, q_table[next_obs].max(), ends_bootstrap, gamma)
+            q_table[obs, action] = td_update(q_table[obs, action], target, alpha)
 
-        episode_return += reward
-        episode_length += 1
-        if terminated or truncated:
-            episode_returns.append(episode_return)
-            episode_lengths.append(episode_length)
-            episode_return, episode_length = 0.0, 0
-            obs, _ = env.reset()
-        else:
-            obs = next_obs
+            episode_return += reward
+            episode_length += 1
+            if terminated or truncated:
+                episode_returns.append(episode_return)
+                episode_lengths.append(episode_length)
+                episode_return, episode_length = 0.0, 0
+                obs, _ = env.reset()
+            else:
+                obs = next_obs
 
-        if callback is not None and (step + 1) % config.callback_freq == 0:
-            score = float(callback(q_table))
-            test_steps.append(step + 1)
-            test_scores.append(score)
-            best_score = float(keep_best(best_q_table, best_score, q_table, score))
-        if progress and (step + 1) % PROGRESS_EVERY == 0:
-            bar.update(PROGRESS_EVERY)
-            bar.set_postfix(
-                mean_return=np.mean(episode_returns[-100:]) if episode_returns else np.nan,
-                epsilon=epsilon,
-                best_test=best_score if test_scores else np.nan,
-                refresh=False,
-            )
-    bar.update(config.n_steps - bar.n)
-    bar.close()
+            if callback is not None and (step + 1) % config.callback_freq == 0:
+                score = float(callback(q_table))
+                test_steps.append(step + 1)
+                test_scores.append(score)
+                best_score = float(keep_best(best_q_table, best_score, q_table, score))
+            if progress and (step + 1) % PROGRESS_EVERY == 0:
+                bar.update(PROGRESS_EVERY)
+                bar.set_postfix(
+                    mean_return=np.mean(episode_returns[-100:]) if episode_returns else np.nan,
+                    epsilon=epsilon,
+                    best_test=best_score if test_scores else np.nan,
+                    refresh=False,
+                )
+        bar.update(config.n_steps - bar.n)
 
     return TrainResult(
         q_table=q_table,

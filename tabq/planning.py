@@ -20,17 +20,19 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from tabq.checks import check_int, check_real
+from tabq.wrappers import time_bucket, time_limit
+
 __all__ = [
     "TabularModel",
     "TransitionArrays",
     "bellman_backup",
     "greedy_policy",
-    "greedy_return",
+    "exact_greedy_return",
     "optimal_return",
     "policy_values",
     "tabular_model",
     "time_bucket_greedy_return",
-    "time_limit",
     "transition_arrays",
     "value_iteration",
 ]
@@ -61,15 +63,6 @@ class TabularModel:
         return self.expected_reward.shape[1]
 
 
-def time_limit(env: gym.Env) -> int | None:
-    """The ``max_episode_steps`` of the first ``TimeLimit`` wrapper around ``env``, if any."""
-    while isinstance(env, gym.Wrapper):
-        if isinstance(env, gym.wrappers.TimeLimit):
-            return int(env._max_episode_steps)
-        env = env.env
-    return None
-
-
 @dataclass(frozen=True)
 class TransitionArrays:
     """An env's transition table ``P`` as arrays, each of shape (n_states, n_actions,
@@ -97,7 +90,9 @@ def transition_arrays(env: gym.Env) -> TransitionArrays:
             "this needs a toy-text env with a transition table env.unwrapped.P "
             f"(FrozenLake, CliffWalking, Taxi), got {env.unwrapped} without one"
         )
-    n_states, n_actions = int(env.observation_space.n), int(env.action_space.n)
+    # the unwrapped env's spaces: a wrapper (time buckets) may enlarge the observed one
+    n_states = int(env.unwrapped.observation_space.n)
+    n_actions = int(env.unwrapped.action_space.n)
     n_outcomes = np.array(
         [[len(table[s][a]) for a in range(n_actions)] for s in range(n_states)], dtype=np.int64
     )
@@ -187,6 +182,9 @@ def value_iteration(
     Returns:
         The Q-table, shape (n_states, n_actions).
     """
+    check_real("gamma", gamma, 0.0, 1.0)
+    if horizon is not None:
+        check_int("horizon", horizon, 1)
     q_table = np.zeros_like(model.expected_reward)
     n_backups = max_iterations if horizon is None else horizon
     for _ in range(n_backups):
@@ -247,6 +245,9 @@ def policy_values(
     Returns:
         The values, shape (..., n_states).
     """
+    check_real("gamma", gamma, 0.0, 1.0)
+    if horizon is not None:
+        check_int("horizon", horizon, 1)
     values = np.zeros(policy.shape[:-1])
     n_backups = max_iterations if horizon is None else horizon
     for _ in range(n_backups):
@@ -260,7 +261,7 @@ def policy_values(
     return values
 
 
-def greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
+def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
     """The exact expected return of a Q-table's greedy policy, from the initial state and
     within the model's time limit. On FrozenLake this is the success probability.
 
@@ -291,10 +292,14 @@ def time_bucket_greedy_return(
 
     Works on one table (n_states * n_buckets, n_actions) or a stack of them.
     """
-    from tabq.wrappers import time_bucket
-
     if model.horizon is None:
         raise ValueError("a time-aware policy needs a model with a time limit")
+    check_int("n_buckets", n_buckets, 1, model.horizon)
+    if q_table.shape[-2:] != (model.n_states * n_buckets, model.n_actions):
+        raise ValueError(
+            f"Q-table must have shape ({model.n_states * n_buckets}, {model.n_actions}) for "
+            f"{n_buckets} time buckets, got {q_table.shape}"
+        )
     stacked = q_table.reshape(*q_table.shape[:-2], model.n_states, n_buckets, model.n_actions)
     policies = greedy_policy(np.moveaxis(stacked, -2, 0))  # (n_buckets, ..., S, A)
     values = np.zeros(policies.shape[1:-1])

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tabq.checks import check_int, check_real
+
 __all__ = ["ExponentialDecay", "LinearDecay", "epsilon_greedy_action", "greedy_action"]
 
 
@@ -96,10 +98,11 @@ def epsilon_greedy_action(
     return np.where(explore, random_actions, greedy)
 
 
-def _check_start_and_floor(start, floor) -> None:
-    for name, value in (("start", start), ("floor", floor)):
-        if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-            raise ValueError(f"epsilon {name} must be a number in [0, 1], got {value!r}")
+def _check_start_and_floor(schedule) -> None:
+    start = check_real("epsilon start", schedule.start, 0.0, 1.0)
+    floor = check_real("epsilon floor", schedule.floor, 0.0, 1.0)
+    object.__setattr__(schedule, "start", start)  # frozen: store Python floats
+    object.__setattr__(schedule, "floor", floor)
     if floor > start:
         raise ValueError(f"epsilon floor must not exceed start, got floor {floor} > start {start}")
 
@@ -128,9 +131,9 @@ class ExponentialDecay:
     """the smallest epsilon the schedule returns."""
 
     def __post_init__(self) -> None:
-        _check_start_and_floor(self.start, self.floor)
-        if not (isinstance(self.factor, (int, float)) and 0.0 < self.factor <= 1.0):
-            raise ValueError(f"epsilon factor must be a number in (0, 1], got {self.factor!r}")
+        _check_start_and_floor(self)
+        factor = check_real("epsilon factor", self.factor, 0.0, 1.0, low_open=True)
+        object.__setattr__(self, "factor", factor)
 
     def __call__(self, step: int) -> float:
         return max(self.floor, self.start * self.factor**step)
@@ -164,9 +167,8 @@ class LinearDecay:
     """steps to reach the floor (the default: where the blog's exponential schedule does)."""
 
     def __post_init__(self) -> None:
-        _check_start_and_floor(self.start, self.floor)
-        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
-            raise ValueError(f"n_steps must be a positive integer, got {self.n_steps!r}")
+        _check_start_and_floor(self)
+        object.__setattr__(self, "n_steps", check_int("epsilon n_steps", self.n_steps, 1))
 
     def __call__(self, step: int) -> float:
         return max(self.floor, self.start - (self.start - self.floor) * step / self.n_steps)

@@ -8,10 +8,15 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 
+from tabq.checks import check_int, check_real
 from tabq.evaluation import EVALUATION_SEED, greedy_episode
 from tabq.files import write_atomically
+from tabq.wrappers import time_limit
 
-__all__ = ["record_frames", "record_gif", "write_gif"]
+__all__ = ["MAX_FRAMES", "record_frames", "record_gif", "write_gif"]
+
+MAX_FRAMES = 20_000
+"""The most frames one recording may render (about 1 GB of 400x400 RGB frames)."""
 
 
 def record_frames(
@@ -25,16 +30,23 @@ def record_frames(
     keeping every ``downsample``-th pixel in each direction (2 quarters the file).
 
     Raises:
-        ValueError: if the env does not render ``rgb_array`` frames, or ``n_episodes < 1``.
+        ValueError: if the env does not render ``rgb_array`` frames, has no time limit,
+            ``n_episodes < 1``, or the episodes could take more than :data:`MAX_FRAMES`.
     """
     if env.render_mode != "rgb_array":
         raise ValueError(
             f'recording needs an env made with render_mode="rgb_array", got {env.render_mode!r}'
         )
-    if n_episodes < 1:
-        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
-    if downsample < 1:
-        raise ValueError(f"downsample must be >= 1, got {downsample}")
+    n_episodes = check_int("n_episodes", n_episodes, 1)
+    downsample = check_int("downsample", downsample, 1)
+    limit = time_limit(env)
+    if limit is None:
+        raise ValueError("recording needs an env with a time limit: an episode must end")
+    if n_episodes * (limit + 1) > MAX_FRAMES:
+        raise ValueError(
+            f"{n_episodes} episodes of up to {limit} steps could take {n_episodes * (limit + 1):,} "
+            f"frames, more than {MAX_FRAMES:,}; record fewer episodes"
+        )
     rng = np.random.default_rng(seed)
     frames: list[np.ndarray] = []
     obs, _ = env.reset(seed=seed)
@@ -53,8 +65,7 @@ def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: flo
     """
     if not frames:
         raise ValueError("no frames to write")
-    if frame_duration_ms <= 0:
-        raise ValueError(f"frame_duration_ms must be > 0, got {frame_duration_ms}")
+    check_real("frame_duration_ms", frame_duration_ms, 0.0, 60_000.0, low_open=True)
     gif = iio.imwrite(
         "<bytes>", np.stack(frames), extension=".gif", duration=frame_duration_ms, loop=0
     )

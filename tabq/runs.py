@@ -1,14 +1,25 @@
-"""Run files: a trained Q-table saved with the configuration that rebuilds its env.
+"""Run files: a trained Q-table saved with the preset that rebuilds its env.
 
-A run file is an ``.npz`` holding two arrays: ``q_table`` (float, shape (n_states,
-n_actions)) and ``config`` (a JSON string). It loads with ``allow_pickle=False``: a Q-table
-from a stranger must not run code.
+A run file is an ``.npz`` (a zip) holding exactly two npy arrays: ``q_table`` (float, shape
+(n_states, n_actions)) and ``config`` (a JSON string: the format tag, the preset, the seed,
+the best test score). A run file from a stranger is data, never code. Loading it:
+
+- never unpickles (only plain float and string arrays are read);
+- reads each array's declared dtype and shape from its npy header *before* reading it, and
+  reads no more bytes than that shape needs, so a tiny file cannot claim gigabytes;
+- checks the whole configuration (every field, its type and range, the env id against an
+  allowlist) before anything is built, so a file cannot make gymnasium import a module;
+- bounds the time limit, the map, the bins and the table, so evaluating it ends.
+
+The same preset and seed give a byte-identical file (fixed zip timestamps, no wall-clock
+time inside), so a checksum confirms a rerun.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,14 +27,23 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from tabq.checks import check_discrete_env, check_int, check_q_table, check_real
+from tabq.config import Preset
+from tabq.envs import MAX_TABLE_ENTRIES, EnvConfig
 from tabq.files import write_atomically
-from tabq.learner import check_discrete_env
-from tabq.presets import EnvConfig
 
 __all__ = ["Run", "load_run", "save_run"]
 
-RUN_FORMAT = "tabq-run/1"
+RUN_FORMAT = "tabq-run/2"
 """Written into every run file's config; a file without it is not a tabq run."""
+MAX_CONFIG_CHARS = 65_536
+"""The longest configuration JSON a run file may hold."""
+MAX_FILE_BYTES = 8 * MAX_TABLE_ENTRIES + 4 * MAX_CONFIG_CHARS + 65_536
+"""The largest run file: the largest table, the longest config, and the zip's overhead."""
+MEMBERS = ("q_table.npy", "config.npy")
+CONFIG_KEYS = ("format", "preset", "seed", "best_test_score")
+ZIP_TIMESTAMP = (1980, 1, 1, 0, 0, 0)
+"""Every member's timestamp: the file depends on its content alone."""
 
 
 @dataclass(frozen=True)
@@ -32,88 +52,155 @@ class Run:
 
     q_table: np.ndarray
     """float array, shape (n_states, n_actions)."""
-    config: dict
-    """the configuration it was trained with: preset, seed, env, learning, test."""
+    preset: Preset
+    """the configuration it was trained with."""
+    seed: int
+    """its training seed."""
+    best_test_score: float | None = None
+    """the kept table's score in the periodic test (None if no test ran)."""
 
     @property
     def env_config(self) -> EnvConfig:
-        return EnvConfig.from_dict(self.config["env"])
+        return self.preset.env
 
     def make_env(self, render_mode: str | None = None) -> gym.Env:
         """Rebuild the env the Q-table was trained on, with the same wrappers."""
         return self.env_config.make(render_mode=render_mode)
 
 
-def save_run(path: str | Path, q_table: np.ndarray, config: dict) -> Path:
-    """Write a run file atomically: to a temporary file beside ``path``, then renamed.
+def save_run(
+    path: str | Path,
+    q_table: np.ndarray,
+    preset: Preset,
+    seed: int,
+    best_test_score: float | None = None,
+) -> Path:
+    """Write a run file atomically (see :func:`tabq.files.write_atomically`).
 
-    An interrupted write never leaves a half-written file at ``path``.
+    Raises:
+        TypeError, ValueError: if the Q-table does not fit the preset's env, or a field is
+            not what a run file holds.
     """
-    q_table = np.asarray(q_table)
-    if q_table.ndim != 2 or not np.issubdtype(q_table.dtype, np.floating):
-        raise ValueError(
-            f"q_table must be a 2-D float array, got {q_table.dtype} of shape {q_table.shape}"
-        )
-    config_json = json.dumps({"format": RUN_FORMAT, **config})
+    if not isinstance(preset, Preset):
+        raise TypeError(f"preset must be a Preset, got {type(preset).__name__}")
+    check_int("seed", seed, 0)
+    if best_test_score is not None:
+        best_test_score = check_real("best_test_score", best_test_score)
+    env = preset.env.make()
+    check_q_table(q_table, check_discrete_env(env))
+    env.close()
+    config = {
+        "format": RUN_FORMAT,
+        "preset": preset.to_dict(),
+        "seed": int(seed),
+        "best_test_score": best_test_score,
+    }
+    arrays = {
+        "q_table": np.asarray(q_table, dtype=np.float64),
+        "config": np.array(json.dumps(config)),
+    }
     buffer = io.BytesIO()
-    np.savez(buffer, q_table=q_table, config=np.array(config_json))
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
+        for name, array in arrays.items():
+            with archive.open(zipfile.ZipInfo(f"{name}.npy", ZIP_TIMESTAMP), "w") as member:
+                np.lib.format.write_array(member, array, allow_pickle=False)
     return write_atomically(path, buffer.getvalue())
 
 
+def _read_header(member) -> tuple[tuple[int, ...], bool, np.dtype]:
+    version = np.lib.format.read_magic(member)
+    if version == (1, 0):
+        return np.lib.format.read_array_header_1_0(member)
+    if version == (2, 0):
+        return np.lib.format.read_array_header_2_0(member)
+    raise ValueError(f"unsupported npy format version {version}")
+
+
+def _read_array(archive: zipfile.ZipFile, name: str, check_header) -> np.ndarray:
+    """Read one npy member, its header checked by ``check_header(shape, dtype)`` first."""
+    with archive.open(name) as member:
+        shape, fortran_order, dtype = _read_header(member)
+        if dtype.hasobject:
+            raise ValueError(f"{name} holds an object array; refusing to unpickle it")
+        check_header(shape, dtype)
+        n_bytes = math.prod(shape) * dtype.itemsize
+        data = member.read(n_bytes)
+    if len(data) != n_bytes:
+        raise ValueError(f"{name} is truncated: {len(data)} of {n_bytes} bytes")
+    order = "F" if fortran_order else "C"
+    return np.frombuffer(data, dtype=dtype).reshape(shape, order=order).copy()
+
+
+def _check_config_header(shape, dtype) -> None:
+    if dtype.kind != "U" or shape != ():
+        raise ValueError(f"config must be a JSON string, got {dtype} of shape {shape}")
+    if dtype.itemsize > 4 * MAX_CONFIG_CHARS:
+        raise ValueError(f"config is longer than {MAX_CONFIG_CHARS} characters")
+
+
+def _parse_config(text: str) -> tuple[Preset, int, float | None]:
+    try:
+        config = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ValueError(f"config is not valid JSON ({error})") from None
+    except RecursionError:
+        raise ValueError("config is nested too deeply") from None
+    if not isinstance(config, dict) or config.get("format") != RUN_FORMAT:
+        raise ValueError(f"config is not a {RUN_FORMAT} configuration")
+    if sorted(config) != sorted(CONFIG_KEYS):
+        raise ValueError(f"config must hold exactly {', '.join(CONFIG_KEYS)}")
+    preset = Preset.from_dict(config["preset"])
+    seed = check_int("seed", config["seed"], 0)
+    score = config["best_test_score"]
+    return preset, seed, None if score is None else check_real("best_test_score", score)
+
+
 def load_run(path: str | Path) -> Run:
-    """Load and validate a run file.
+    """Load and validate a run file (see the module docstring for what is checked).
 
     Raises:
         FileNotFoundError: if there is no file at ``path``.
-        ValueError: if it is not an npz run file, lacks ``q_table`` or ``config``, holds an
-            object array, or its Q-table holds NaN or does not fit its env's spaces.
+        ValueError, TypeError: if it is not a run file of this format, or anything in it is
+            out of place, naming what.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
+    if not path.is_file():
+        raise ValueError(f"{path} is not a run file: it is not a regular file")
+    if path.stat().st_size > MAX_FILE_BYTES:
+        raise ValueError(f"{path} is larger than any run file ({MAX_FILE_BYTES:,} bytes)")
     if not zipfile.is_zipfile(path):
         raise ValueError(f"{path} is not a run file: expected an .npz archive")
     try:
-        with np.load(path, allow_pickle=False) as archive:
-            missing = [key for key in ("q_table", "config") if key not in archive.files]
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            missing = [name[:-4] for name in MEMBERS if name not in names]
             if missing:
-                raise ValueError(f"{path} is not a run file: it lacks {' and '.join(missing)}")
-            q_table, config_array = archive["q_table"], archive["config"]
-    except ValueError as error:
-        if "pickle" in str(error):
-            raise ValueError(
-                f"{path} holds an object array; refusing to unpickle it (allow_pickle=False)"
-            ) from None
-        raise
-    except (zipfile.BadZipFile, OSError) as error:
-        raise ValueError(f"{path} is not a readable npz archive: {error}") from None
+                raise ValueError(f"it lacks {' and '.join(missing)}")
+            if sorted(names) != sorted(MEMBERS):
+                raise ValueError(f"it must hold exactly {' and '.join(MEMBERS)}")
+            config_array = _read_array(archive, "config.npy", _check_config_header)
+            preset, seed, score = _parse_config(str(config_array.item()))
+            env = preset.env.make()
+            expected_shape = check_discrete_env(env)
+            env.close()
 
-    if config_array.shape != () or config_array.dtype.kind != "U":
-        raise ValueError(f"{path}: config must be a JSON string, got {config_array.dtype}")
-    try:
-        config = json.loads(config_array.item())
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{path}: config is not valid JSON ({error})") from None
-    if not isinstance(config, dict) or config.get("format") != RUN_FORMAT:
-        raise ValueError(f"{path}: config is not a {RUN_FORMAT} configuration")
-    if q_table.ndim != 2 or not np.issubdtype(q_table.dtype, np.floating):
-        raise ValueError(
-            f"{path}: q_table must be a 2-D float array, got {q_table.dtype} "
-            f"of shape {q_table.shape}"
-        )
+            def check_table_header(shape, dtype) -> None:
+                if dtype.kind != "f" or dtype.itemsize not in (4, 8):
+                    raise ValueError(f"q_table must be a float array, got {dtype}")
+                if shape != expected_shape:
+                    raise ValueError(
+                        f"q_table has shape {shape} but its env {preset.env.id} needs "
+                        f"(n_states, n_actions) = {expected_shape}"
+                    )
+
+            q_table = _read_array(archive, "q_table.npy", check_table_header)
+    except (ValueError, TypeError) as error:
+        raise type(error)(f"{path}: {error}") from None
+    except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError, RuntimeError) as error:
+        raise ValueError(f"{path} is not a readable npz archive: {error}") from None
+    q_table = q_table.astype(np.float64)
     if not np.all(np.isfinite(q_table)):
         raise ValueError(f"{path}: q_table holds NaN or infinite values")
-
-    run = Run(q_table=q_table, config=config)
-    try:
-        env = run.make_env()
-    except (KeyError, TypeError) as error:
-        raise ValueError(f"{path}: config does not describe an env ({error})") from None
-    expected_shape = check_discrete_env(env)
-    env.close()
-    if q_table.shape != expected_shape:
-        raise ValueError(
-            f"{path}: q_table has shape {q_table.shape} but its env "
-            f"{run.env_config.id} needs (n_states, n_actions) = {expected_shape}"
-        )
-    return run
+    return Run(q_table=q_table, preset=preset, seed=seed, best_test_score=score)

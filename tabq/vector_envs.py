@@ -25,8 +25,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
-from tabq.planning import time_limit, transition_arrays
+from tabq.planning import transition_arrays
 from tabq.streams import UniformBlocks
+from tabq.wrappers import time_limit
 
 __all__ = ["PendulumVectorEnv", "TabularVectorEnv"]
 

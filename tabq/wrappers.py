@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
-from tabq.planning import time_limit
+from tabq.checks import check_int, check_real
 
 __all__ = [
     "AngleFeatures",
@@ -29,7 +29,17 @@ __all__ = [
     "bin_indices",
     "gaussian_kernel_torques",
     "time_bucket",
+    "time_limit",
 ]
+
+
+def time_limit(env: gym.Env) -> int | None:
+    """The ``max_episode_steps`` of the first ``TimeLimit`` wrapper around ``env``, if any."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.TimeLimit):
+            return int(env._max_episode_steps)
+        env = env.env
+    return None
 
 
 class BoxBins:
@@ -356,10 +366,10 @@ def gaussian_kernel_torques(
     Returns:
         The torques in increasing order, shape (n_torques,).
     """
-    if isinstance(n_torques, bool) or not isinstance(n_torques, (int, np.integer)) or n_torques < 2:
-        raise ValueError(f"a torque set needs at least 2 torques, got {n_torques!r}")
-    if not (isinstance(sigma, (int, float)) and np.isfinite(sigma) and sigma > 0):
-        raise ValueError(f"sigma must be a finite number > 0, got {sigma!r}")
+    check_int("n_torques", n_torques, 2, 1_000)
+    sigma = check_real("sigma", sigma, 0.0, low_open=True)
+    amplitude = check_real("amplitude", amplitude)
+    mu = check_real("mu", mu)
     sampled = amplitude * np.exp(-0.5 * ((np.linspace(0.0, 1.0, n_torques // 2) - mu) / sigma) ** 2)
     middle = [0.0] if n_torques % 2 else []
     return np.sort(np.concatenate([-sampled, middle, sampled]))

@@ -4,7 +4,7 @@ import pytest
 
 from tabq.batched import _mean_target_update, batched_q_learning
 from tabq.learner import QLearningConfig, q_learning
-from tabq.planning import greedy_return, tabular_model
+from tabq.planning import exact_greedy_return, tabular_model
 from tabq.presets import get_preset, train_runs
 from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 
@@ -85,7 +85,8 @@ def test_episode_statistics_are_per_run_and_add_up():
     )
     for run in range(2):
         lengths = result.episode_lengths[run]
-        assert lengths.sum() <= 4 * 4_000
+        # 4,000 steps a run, less its 4 sub-envs' unfinished episodes (at most 100 steps each)
+        assert 4_000 - 4 * 100 <= lengths.sum() <= 4_000
         assert np.all(np.diff(result.episode_end_steps[run]) >= 0)
         assert set(np.unique(result.episode_returns[run])) <= {0.0, 1.0}
 
@@ -93,7 +94,7 @@ def test_episode_statistics_are_per_run_and_add_up():
 def test_the_frozenlake8x8_preset_reaches_085_on_five_seeds_at_once():
     preset = get_preset("frozenlake8x8")
     result = train_runs(preset, seeds=list(range(5)), progress=False)
-    success = greedy_return(tabular_model(preset.env.make()), result.best_q_tables)
+    success = exact_greedy_return(tabular_model(preset.env.make()), result.best_q_tables)
     assert success.shape == (5,)
     assert np.all(success >= 0.85), success
 

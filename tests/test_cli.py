@@ -1,11 +1,19 @@
+import dataclasses
+import json
+import os
+import signal
+import stat
 import subprocess
 import sys
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
-from tabq.presets import PRESETS
-from tabq.runs import load_run
+from tabq.__main__ import main
+from tabq.planning import exact_greedy_return, tabular_model
+from tabq.presets import PRESETS, get_preset
+from tabq.runs import RUN_FORMAT, load_run, save_run
 
 
 def tabq(*args, cwd=None):
@@ -42,7 +50,7 @@ def test_train_evaluate_record_end_to_end(tmp_path):
     assert "Q-learning" in trained.stderr  # the tqdm bar
     run = load_run(run_path)
     assert run.q_table.shape == (16, 4)
-    assert run.config["seed"] == 1 and run.config["learning"]["n_steps"] == 10_000
+    assert run.seed == 1 and run.preset.learning.n_steps == 10_000
 
     evaluated = tabq("evaluate", run_path, "--episodes", 50, "--seed", 7)
     assert evaluated.returncode == 0, evaluated.stderr
@@ -72,7 +80,7 @@ def test_an_unknown_preset_lists_the_known_ones():
 def test_non_positive_counts_are_refused(tmp_path, flag):
     command = ("train", "frozenlake") if flag == "--steps" else ("evaluate", tmp_path / "r.npz")
     assert_one_line_error(
-        tabq(*command, flag, 0), f"argument {flag}: expected a positive integer, got 0"
+        tabq(*command, flag, 0), f"argument {flag}: expected a positive integer up to"
     )
 
 
@@ -104,3 +112,99 @@ def test_steps_that_do_not_fit_the_batched_engine_are_one_line():
         tabq("train", "pendulum", "--steps", 1_000),
         "n_steps (1000) must be a multiple of the envs per run (1024)",
     )
+
+
+def run_main(capsys, *args):
+    """The CLI in this process (fast): its exit status and its stderr lines."""
+    status = main([str(arg) for arg in args])
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    return status, lines
+
+
+def a_run(tmp_path, preset_name="frozenlake", **env_changes):
+    preset = get_preset(preset_name)
+    if env_changes:
+        preset = dataclasses.replace(preset, env=dataclasses.replace(preset.env, **env_changes))
+    env = preset.env.make()
+    q_table = np.zeros((env.observation_space.n, env.action_space.n))
+    return save_run(tmp_path / "run.npz", q_table, preset, 0)
+
+
+def test_a_run_file_naming_a_module_runs_no_code(tmp_path):
+    (tmp_path / "evilmod.py").write_text("open('pwned', 'w').close()\n")
+    preset = get_preset("frozenlake").to_dict()
+    preset["env"]["id"] = "evilmod:FrozenLake-v1"
+    config = {"format": RUN_FORMAT, "preset": preset, "seed": 0, "best_test_score": None}
+    path = tmp_path / "run.npz"
+    np.savez(path, q_table=np.zeros((16, 4)), config=np.array(json.dumps(config)))
+    result = tabq("evaluate", path, cwd=tmp_path)
+    assert result.returncode == 2
+    assert_one_line_error(result, "env id must be one of")
+    assert not (tmp_path / "pwned").exists()
+
+
+@pytest.mark.parametrize("target", ["directory", "fifo", "under_a_file"])
+def test_a_bad_out_path_is_refused_before_training(tmp_path, capsys, target):
+    out = {
+        "directory": tmp_path,
+        "fifo": tmp_path / "pipe",
+        "under_a_file": tmp_path / "file" / "run.npz",
+    }[target]
+    if target == "fifo":
+        os.mkfifo(out)
+    if target == "under_a_file":
+        (tmp_path / "file").write_bytes(b"")
+    status, lines = run_main(capsys, "train", "pendulum", "--out", out)
+    assert status == 2 and len(lines) == 1 and lines[0].startswith("error:")
+    assert "Q-learning" not in lines[0]  # no training began
+    assert target != "fifo" or stat.S_ISFIFO(os.stat(out).st_mode)
+
+
+def test_record_refuses_to_overwrite_its_own_run(tmp_path, capsys):
+    path = a_run(tmp_path)
+    before = path.read_bytes()
+    status, lines = run_main(capsys, "record", path, "--gif", path)
+    assert (status, lines) == (
+        2,
+        [f"error: refusing to write the GIF over its own run file {path}"],
+    )
+    assert path.read_bytes() == before
+
+
+def test_a_time_bucketed_run_evaluates_exactly(tmp_path, capsys):
+    status = main(["evaluate", str(a_run(tmp_path, time_buckets=4)), "--episodes", "10"])
+    assert status == 0
+    # an all-zero table acts uniformly at random, with or without time in the state
+    uniform = exact_greedy_return(tabular_model(gym.make("FrozenLake-v1")), np.zeros((16, 4)))
+    assert 0.01 < uniform < 0.02
+    expected = f"exact expected return within the 100-step limit: {uniform:.4f} (optimum 0.7442)"
+    assert expected in capsys.readouterr().out
+
+
+def test_a_recording_with_too_many_frames_is_refused(tmp_path, capsys):
+    path = a_run(tmp_path, "pendulum-blog")
+    status, lines = run_main(capsys, "record", path, "--gif", tmp_path / "a.gif", "--episodes", 500)
+    assert status == 2
+    assert lines == [
+        "error: 500 episodes of up to 200 steps could take 100,500 frames, more than 20,000; "
+        "record fewer episodes"
+    ]
+    assert not (tmp_path / "a.gif").exists()
+
+
+@pytest.mark.parametrize("signal_number", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_training_says_so_and_writes_nothing(tmp_path, signal_number):
+    process = subprocess.Popen(
+        [sys.executable, "-m", "tabq", "train", "pendulum", "--out", str(tmp_path / "run.npz")],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    # wait for the progress bar: training has begun
+    while "Q-learning" not in process.stderr.read(64):
+        pass
+    process.send_signal(signal_number)
+    stderr = process.stderr.read()
+    assert process.wait(timeout=60) == 130
+    assert stderr.splitlines()[-1] == "interrupted; nothing was written", stderr
+    assert "Traceback" not in stderr
+    assert list(tmp_path.iterdir()) == []

@@ -13,7 +13,7 @@ from tabq.evaluation import (
     success_rate,
     vector_greedy_returns,
 )
-from tabq.planning import greedy_return, tabular_model, value_iteration
+from tabq.planning import exact_greedy_return, tabular_model, value_iteration
 from tabq.presets import get_preset
 from tabq.vector_envs import TabularVectorEnv
 
@@ -37,7 +37,7 @@ def test_greedy_returns_gives_one_return_per_episode_reproducibly():
 @pytest.mark.parametrize(
     "n_episodes, error, message",
     [
-        (0, ValueError, "n_episodes must be >= 1, got 0"),
+        (0, ValueError, r"n_episodes must be an integer in \[1, 1000000\], got 0"),
         (2.0, TypeError, "n_episodes must be an integer"),
     ],
 )
@@ -47,7 +47,9 @@ def test_greedy_returns_refuses_bad_episode_counts(n_episodes, error, message):
 
 
 def test_greedy_returns_refuses_a_q_table_of_the_wrong_shape():
-    with pytest.raises(ValueError, match=r"shape \(64, 4\) does not match the env's \(16, 4\)"):
+    with pytest.raises(
+        ValueError, match=r"Q-table must have shape \(16, 4\) for this env, got \(64, 4\)"
+    ):
         greedy_returns(gym.make("FrozenLake-v1"), np.zeros((64, 4)), 1)
 
 
@@ -78,7 +80,7 @@ def test_episode_test_is_the_mean_greedy_return_on_new_episodes_each_time():
 def test_exact_test_is_the_exact_greedy_return():
     env = gym.make("FrozenLake-v1")
     q_table = value_iteration(tabular_model(env), 0.99)
-    assert ExactTest(env)(q_table) == greedy_return(tabular_model(env), q_table)
+    assert ExactTest(env)(q_table) == exact_greedy_return(tabular_model(env), q_table)
 
 
 def test_keep_best_copies_only_an_improvement():

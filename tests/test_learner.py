@@ -92,27 +92,28 @@ def test_without_a_callback_the_best_table_is_the_final_one(chain_env):
     assert result.test_steps.size == 0
 
 
-def test_an_all_zero_start_explores_every_action_thanks_to_random_ties():
-    # with np.argmax and no exploration FrozenLake's agent would only ever press LEFT
-    config = QLearningConfig(n_steps=2_000, epsilon=NO_EXPLORATION)
+@pytest.mark.parametrize("random_ties, reaches_the_goal", [(True, True), (False, False)])
+def test_an_all_zero_start_finds_the_goal_only_with_random_ties(random_ties, reaches_the_goal):
+    # with np.argmax and no exploration the agent presses LEFT in the corner for ever
+    config = QLearningConfig(n_steps=2_000, epsilon=NO_EXPLORATION, random_ties=random_ties)
     result = q_learning(
         gym.make("FrozenLake-v1", is_slippery=False), config, seed=0, progress=False
     )
-    assert result.q_table.shape == (16, 4)
-    assert result.episode_lengths.sum() <= 2_000
+    assert (1.0 in result.episode_returns) == reaches_the_goal
+    assert (result.q_table.max() > 0) == reaches_the_goal
 
 
 @pytest.mark.parametrize(
     "kwargs, error, message",
     [
-        ({"alpha": 0.0}, ValueError, r"alpha must be in \(0.0, 1.0\], got 0.0"),
-        ({"alpha": 1.5}, ValueError, r"alpha must be in \(0.0, 1.0\], got 1.5"),
-        ({"gamma": -0.1}, ValueError, r"gamma must be in \[0.0, 1.0\], got -0.1"),
-        ({"gamma": 1.01}, ValueError, r"gamma must be in \[0.0, 1.0\], got 1.01"),
-        ({"n_steps": 0}, ValueError, "n_steps must be >= 1, got 0"),
+        ({"alpha": 0.0}, ValueError, r"alpha must be a finite number in \(0.0, 1.0\], got 0.0"),
+        ({"alpha": 1.5}, ValueError, r"alpha must be a finite number in \(0.0, 1.0\], got 1.5"),
+        ({"gamma": -0.1}, ValueError, r"gamma must be a finite number in \[0.0, 1.0\], got -0.1"),
+        ({"gamma": 1.01}, ValueError, r"gamma must be a finite number in \[0.0, 1.0\], got 1.01"),
+        ({"n_steps": 0}, ValueError, r"n_steps must be an integer in \[1, 1000000000000\], got 0"),
         ({"n_steps": 2.5}, TypeError, "n_steps must be an integer, got float 2.5"),
-        ({"alpha": "0.1"}, TypeError, "alpha must be a number, got str '0.1'"),
-        ({"callback_freq": 0}, ValueError, "callback_freq must be >= 1, got 0"),
+        ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str '0.1'"),
+        ({"callback_freq": 0}, ValueError, "callback_freq must be an integer >= 1, got 0"),
     ],
 )
 def test_bad_hyperparameters_are_refused(kwargs, error, message):

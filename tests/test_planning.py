@@ -5,8 +5,8 @@ import pytest
 from tabq.evaluation import greedy_returns
 from tabq.planning import (
     bellman_backup,
+    exact_greedy_return,
     greedy_policy,
-    greedy_return,
     optimal_return,
     policy_values,
     tabular_model,
@@ -43,8 +43,8 @@ def test_the_gamma_optimal_stationary_policy_falls_short_of_the_time_limited_opt
 ):
     model = tabular_model(gym.make(env_id))
     q_table = value_iteration(model, gamma)
-    assert greedy_return(model, q_table) == pytest.approx(success, abs=5e-5)
-    assert greedy_return(model, q_table) < optimal_return(model)
+    assert exact_greedy_return(model, q_table) == pytest.approx(success, abs=5e-5)
+    assert exact_greedy_return(model, q_table) < optimal_return(model)
 
 
 def test_the_frozenlake_8x8_map_keeps_a_100_step_limit_under_frozenlake_v1():
@@ -96,7 +96,7 @@ def test_exact_policy_evaluation_agrees_with_monte_carlo(q_table_kind):
     env = gym.make("FrozenLake-v1")
     model = tabular_model(env)
     q_table = value_iteration(model, 0.99) if q_table_kind == "optimal" else np.zeros((16, 4))
-    exact = greedy_return(model, q_table)
+    exact = exact_greedy_return(model, q_table)
     n_episodes = 4_000
     returns = greedy_returns(env, q_table, n_episodes, seed=99)
     standard_error = np.sqrt(exact * (1 - exact) / n_episodes)
@@ -128,7 +128,7 @@ def test_a_transition_table_that_does_not_sum_to_one_is_refused():
 )
 def test_greedy_return_refuses_a_q_table_that_does_not_fit(q_table, message):
     with pytest.raises(ValueError, match=message):
-        greedy_return(tabular_model(gym.make("FrozenLake-v1")), q_table)
+        exact_greedy_return(tabular_model(gym.make("FrozenLake-v1")), q_table)
 
 
 def test_a_time_aware_table_with_a_bucket_per_step_reaches_the_time_dependent_optimum():
@@ -147,5 +147,5 @@ def test_one_time_bucket_is_the_stationary_greedy_return():
     model = tabular_model(gym.make("FrozenLake8x8-v1"))
     q_table = value_iteration(model, 0.999)
     assert time_bucket_greedy_return(model, q_table, 1) == pytest.approx(
-        greedy_return(model, q_table), abs=1e-12
+        exact_greedy_return(model, q_table), abs=1e-12
     )

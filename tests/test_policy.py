@@ -29,9 +29,10 @@ def test_greedy_action_is_uniform_over_tied_actions(rng, q_values, tied):
     assert np.all(np.abs(counts[tied] - expected) < band)
 
 
-def test_np_argmax_always_takes_the_first_tied_action():
-    # the blog's point, kept as a specification of what greedy_action avoids
-    assert {int(np.argmax(np.zeros(4))) for _ in range(10)} == {0}
+def test_without_random_ties_the_first_tied_action_always_wins(rng):
+    # the blog's point: np.argmax's choice, which random tie-breaking avoids
+    q_values = np.array([0.0, 1.0, 1.0, 1.0])
+    assert {int(greedy_action(q_values, rng, random_ties=False)) for _ in range(50)} == {1}
 
 
 def test_greedy_action_works_on_a_batch_of_rows(rng):
@@ -92,10 +93,10 @@ def test_the_blogs_schedule_reaches_its_floor_after_46051_steps():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"start": 1.5}, r"epsilon start must be a number in \[0, 1\], got 1.5"),
-        ({"floor": -0.1}, r"epsilon floor must be a number in \[0, 1\], got -0.1"),
-        ({"factor": 0.0}, r"epsilon factor must be a number in \(0, 1\], got 0.0"),
-        ({"factor": 1.01}, r"epsilon factor must be a number in \(0, 1\], got 1.01"),
+        ({"start": 1.5}, r"epsilon start must be a finite number in \[0.0, 1.0\], got 1.5"),
+        ({"floor": -0.1}, r"epsilon floor must be a finite number in \[0.0, 1.0\], got -0.1"),
+        ({"factor": 0.0}, r"epsilon factor must be a finite number in \(0.0, 1.0\], got 0.0"),
+        ({"factor": 1.01}, r"epsilon factor must be a finite number in \(0.0, 1.0\], got 1.01"),
         ({"start": 0.1, "floor": 0.5}, "epsilon floor must not exceed start"),
     ],
 )
@@ -121,7 +122,7 @@ def test_linear_decay_follows_its_formula():
 
 
 def test_linear_decay_refuses_bad_input():
-    with pytest.raises(ValueError, match="n_steps must be a positive integer, got 0"):
+    with pytest.raises(ValueError, match="epsilon n_steps must be an integer >= 1, got 0"):
         LinearDecay(n_steps=0)
     with pytest.raises(ValueError, match="epsilon floor must not exceed start"):
         LinearDecay(start=0.1, floor=0.5)

@@ -5,16 +5,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from tabq.planning import greedy_return, tabular_model
+from tabq.config import CheckpointTest, Preset
+from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import LinearDecay
-from tabq.presets import (
-    PRESETS,
-    CheckpointTest,
-    EnvConfig,
-    get_preset,
-    learning_config_from_dict,
-    train_preset,
-)
+from tabq.presets import PRESETS, get_preset, train_preset
 from tabq.wrappers import gaussian_kernel_torques
 
 
@@ -38,10 +32,22 @@ def test_frozenlake8x8_has_the_registered_200_step_limit():
     assert env.observation_space == gym.spaces.Discrete(64)
 
 
-def test_every_preset_round_trips_through_its_dict():
-    for preset in PRESETS.values():
-        data = preset.to_dict()
-        assert data["name"] == preset.name and data["env"]["id"] == preset.env.id
+def json_round_trip(preset: Preset) -> Preset:
+    return Preset.from_dict(json.loads(json.dumps(preset.to_dict())))
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_every_preset_round_trips_through_json(name):
+    assert json_round_trip(get_preset(name)) == get_preset(name)
+
+
+def test_a_linear_schedule_round_trips_as_linear():
+    preset = get_preset("frozenlake")
+    preset = dataclasses.replace(
+        preset, learning=dataclasses.replace(preset.learning, epsilon=LinearDecay(1.0, 0.05, 10))
+    )
+    restored = json_round_trip(preset)
+    assert restored == preset and isinstance(restored.learning.epsilon, LinearDecay)
 
 
 def test_an_unknown_test_kind_is_refused():
@@ -54,7 +60,7 @@ def test_frozenlake_reaches_072_exact_success_for_every_seed(seed):
     # the target, checked on the exact success probability, not on samples
     preset = get_preset("frozenlake")
     result = train_preset(preset, seed=seed, progress=False)
-    assert greedy_return(tabular_model(preset.env.make()), result.best_q_table) >= 0.72
+    assert exact_greedy_return(tabular_model(preset.env.make()), result.best_q_table) >= 0.72
 
 
 def test_pendulum_blog_is_the_blogs_configuration_as_published():
@@ -85,32 +91,9 @@ def test_the_tuned_pendulum_observes_angle_and_velocity_in_discrete_bins():
 
 
 @pytest.mark.parametrize("name", list(PRESETS))
-def test_every_env_config_survives_json(name):
-    env_config = get_preset(name).env
-    restored = EnvConfig.from_dict(json.loads(json.dumps(dataclasses.asdict(env_config))))
-    assert restored == env_config
-
-
-@pytest.mark.parametrize("name", list(PRESETS))
 def test_the_vector_env_of_every_preset_has_the_same_spaces(name):
     env_config = get_preset(name).env
     vector_env = env_config.make_vector(3)
     env = env_config.make()
     assert vector_env.single_observation_space == env.observation_space
     assert vector_env.single_action_space == env.action_space
-
-
-@pytest.mark.parametrize("name", list(PRESETS))
-def test_every_learning_config_survives_json(name):
-    learning = get_preset(name).learning
-    restored = learning_config_from_dict(json.loads(json.dumps(dataclasses.asdict(learning))))
-    assert restored == learning
-
-
-def test_a_linear_schedule_survives_json_too():
-    learning = dataclasses.replace(
-        get_preset("frozenlake").learning, epsilon=LinearDecay(1.0, 0.05, 10_000)
-    )
-    assert (
-        learning_config_from_dict(json.loads(json.dumps(dataclasses.asdict(learning)))) == learning
-    )

@@ -1,18 +1,27 @@
+import hashlib
+import io
 import json
 import os
+import zipfile
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
-from tabq.presets import get_preset
+from tabq.config import CheckpointTest, Preset, QLearningConfig
+from tabq.envs import EnvConfig
+from tabq.presets import get_preset, train_preset, with_steps
 from tabq.runs import RUN_FORMAT, load_run, save_run
 
 
 @pytest.fixture
-def config():
-    preset = get_preset("frozenlake")
-    return {**preset.to_dict(), "preset": preset.name, "seed": 0}
+def preset():
+    return get_preset("frozenlake")
+
+
+def config_json(preset, **changes) -> str:
+    config = {"format": RUN_FORMAT, "preset": preset.to_dict(), "seed": 0, "best_test_score": None}
+    return json.dumps({**config, **changes})
 
 
 def write_npz(path, **arrays):
@@ -21,23 +30,55 @@ def write_npz(path, **arrays):
     return path
 
 
-def test_a_run_file_round_trips(tmp_path, config):
+def write_run(path, preset_dict, q_table=None, **changes):
+    """A run file as a stranger could write it: any preset dict, any table."""
+    config = {"format": RUN_FORMAT, "preset": preset_dict, "seed": 0, "best_test_score": None}
+    q_table = np.zeros((16, 4)) if q_table is None else q_table
+    return write_npz(path, q_table=q_table, config=np.array(json.dumps({**config, **changes})))
+
+
+def test_a_run_file_round_trips(tmp_path, preset):
     q_table = np.random.default_rng(0).random((16, 4))
-    path = save_run(tmp_path / "run.npz", q_table, config)
-    run = load_run(path)
+    run = load_run(save_run(tmp_path / "run.npz", q_table, preset, seed=3, best_test_score=0.7))
     np.testing.assert_array_equal(run.q_table, q_table)
-    assert run.config["seed"] == 0 and run.config["format"] == RUN_FORMAT
+    assert run.preset == preset and run.seed == 3 and run.best_test_score == 0.7
     env = run.make_env()
     assert env.observation_space == gym.spaces.Discrete(16)
     assert env.action_space == gym.spaces.Discrete(4)
     assert env.spec.id == "FrozenLake-v1"
 
 
-def test_make_env_takes_a_render_mode(tmp_path, config):
-    run = load_run(save_run(tmp_path / "run.npz", np.zeros((16, 4)), config))
+def test_the_same_seed_gives_a_byte_identical_run_file(tmp_path, preset):
+    preset = with_steps(preset, 5_000)
+    digests = set()
+    for name in ("first", "second"):
+        result = train_preset(preset, seed=4, progress=False)
+        path = save_run(tmp_path / f"{name}.npz", result.best_q_table, preset, 4, result.best_score)
+        digests.add(hashlib.sha256(path.read_bytes()).hexdigest())
+        # no wall-clock time inside: the zip's timestamps are fixed
+        assert {info.date_time for info in zipfile.ZipFile(path).infolist()} == {
+            (1980, 1, 1, 0, 0, 0)
+        }
+    assert len(digests) == 1
+
+
+def test_make_env_takes_a_render_mode(tmp_path, preset):
+    run = load_run(save_run(tmp_path / "run.npz", np.zeros((16, 4)), preset, 0))
     env = run.make_env(render_mode="rgb_array")
     env.reset(seed=0)
     assert env.render().ndim == 3
+
+
+def test_a_time_bucketed_run_loads(tmp_path):
+    preset = Preset(
+        "bucketed",
+        "FrozenLake with time in the state",
+        EnvConfig("FrozenLake-v1", time_buckets=4),
+        QLearningConfig(),
+        CheckpointTest(None),
+    )
+    run = load_run(save_run(tmp_path / "run.npz", np.zeros((64, 4)), preset, 0))
+    assert run.make_env().observation_space == gym.spaces.Discrete(64)
 
 
 def test_a_missing_run_file_is_refused(tmp_path):
@@ -53,18 +94,34 @@ def test_a_file_that_is_not_an_npz_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("missing", ["q_table", "config"])
-def test_a_run_file_lacking_an_array_is_refused(tmp_path, config, missing):
-    arrays = {
-        "q_table": np.zeros((16, 4)),
-        "config": np.array(json.dumps({"format": RUN_FORMAT, **config})),
-    }
+def test_a_run_file_lacking_an_array_is_refused(tmp_path, preset, missing):
+    arrays = {"q_table": np.zeros((16, 4)), "config": np.array(config_json(preset))}
     del arrays[missing]
-    path = write_npz(tmp_path / "run.npz", **arrays)
     with pytest.raises(ValueError, match=f"it lacks {missing}"):
+        load_run(write_npz(tmp_path / "run.npz", **arrays))
+
+
+def test_a_run_file_with_an_extra_member_is_refused(tmp_path, preset):
+    path = write_npz(
+        tmp_path / "run.npz",
+        q_table=np.zeros((16, 4)),
+        config=np.array(config_json(preset)),
+        extra=np.zeros(1),
+    )
+    with pytest.raises(ValueError, match="must hold exactly q_table.npy and config.npy"):
         load_run(path)
 
 
-def test_an_object_array_is_refused_and_never_unpickled(tmp_path, config):
+def test_members_that_are_not_npy_files_are_refused(tmp_path):
+    path = tmp_path / "run.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("q_table.npy", b"hello")
+        archive.writestr("config.npy", b"world")
+    with pytest.raises(ValueError, match=r"run.npz: .*magic"):
+        load_run(path)
+
+
+def test_an_object_array_is_refused_and_never_unpickled(tmp_path, preset):
     class Boom:
         def __reduce__(self):
             return (os.system, ("echo pwned > " + str(tmp_path / "pwned"),))
@@ -72,7 +129,7 @@ def test_an_object_array_is_refused_and_never_unpickled(tmp_path, config):
     path = write_npz(
         tmp_path / "run.npz",
         q_table=np.array([Boom()], dtype=object),
-        config=np.array(json.dumps({"format": RUN_FORMAT, **config})),
+        config=np.array(config_json(preset)),
     )
     with pytest.raises(ValueError, match="holds an object array; refusing to unpickle"):
         load_run(path)
@@ -84,16 +141,49 @@ def test_an_object_array_is_refused_and_never_unpickled(tmp_path, config):
     [
         (np.zeros((64, 4)), r"shape \(64, 4\) but its env FrozenLake-v1 needs .* \(16, 4\)"),
         (np.full((16, 4), np.nan), "holds NaN"),
-        (np.zeros((16, 4), dtype=np.int64), "must be a 2-D float array, got int64"),
+        (np.zeros((16, 4), dtype=np.int64), "q_table must be a float array, got int64"),
     ],
 )
-def test_a_q_table_that_does_not_fit_is_refused(tmp_path, config, q_table, message):
-    path = write_npz(
-        tmp_path / "run.npz",
-        q_table=q_table,
-        config=np.array(json.dumps({"format": RUN_FORMAT, **config})),
-    )
+def test_a_q_table_that_does_not_fit_is_refused(tmp_path, preset, q_table, message):
+    path = write_npz(tmp_path / "run.npz", q_table=q_table, config=np.array(config_json(preset)))
     with pytest.raises(ValueError, match=message):
+        load_run(path)
+
+
+def test_a_huge_declared_shape_is_refused_before_reading(tmp_path, preset):
+    # a 4 KB file whose npy header claims a (10^7, 10^7) table
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**7, 10**7)}
+    )
+    path = tmp_path / "run.npz"
+    config = io.BytesIO()
+    np.lib.format.write_array(config, np.array(config_json(preset)))
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("q_table.npy", header.getvalue() + b"\0" * 4_000)
+        archive.writestr("config.npy", config.getvalue())
+    with pytest.raises(ValueError, match=r"shape \(10000000, 10000000\) but its env"):
+        load_run(path)
+
+
+def test_a_compressed_table_is_never_expanded_past_its_shape(tmp_path, preset):
+    # 256 MiB of zeros compress to 256 KB: the header says (2**25,), the env needs (16, 4)
+    path = tmp_path / "run.npz"
+    big = np.lib.format.header_data_from_array_1_0(np.zeros(1))
+    big["shape"] = (2**25,)
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, big)
+    config = io.BytesIO()
+    np.lib.format.write_array(config, np.array(config_json(preset)))
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        with archive.open("q_table.npy", "w", force_zip64=True) as member:
+            member.write(header.getvalue())
+            zeros = bytes(1 << 24)
+            for _ in range(2**28 // len(zeros)):
+                member.write(zeros)
+        archive.writestr("config.npy", config.getvalue())
+    assert path.stat().st_size < 1_000_000
+    with pytest.raises(ValueError, match=r"shape \(33554432,\) but its env"):
         load_run(path)
 
 
@@ -103,10 +193,116 @@ def test_a_config_that_is_not_json_is_refused(tmp_path):
         load_run(path)
 
 
-def test_an_interrupted_write_leaves_the_old_file_intact_and_no_half_file(
-    tmp_path, config, monkeypatch
+def test_a_deeply_nested_config_is_refused(tmp_path):
+    config = np.array("[" * 30_000 + "]" * 30_000)
+    path = write_npz(tmp_path / "run.npz", q_table=np.zeros((16, 4)), config=config)
+    with pytest.raises(ValueError, match="config is nested too deeply"):
+        load_run(path)
+
+
+def test_a_config_longer_than_the_bound_is_refused(tmp_path):
+    config = np.array(json.dumps({"format": RUN_FORMAT, "pad": "x" * 70_000}))
+    path = write_npz(tmp_path / "run.npz", q_table=np.zeros((16, 4)), config=config)
+    with pytest.raises(ValueError, match="config is longer than 65536 characters"):
+        load_run(path)
+
+
+def test_an_unknown_config_key_is_refused(tmp_path, preset):
+    path = write_run(tmp_path / "run.npz", preset.to_dict(), train_seconds=1.0)
+    with pytest.raises(ValueError, match="config must hold exactly format, preset, seed"):
+        load_run(path)
+
+
+def test_a_module_named_in_the_env_id_is_never_imported(tmp_path, preset, monkeypatch):
+    (tmp_path / "evilmod.py").write_text(f"open({str(tmp_path / 'pwned')!r}, 'w').close()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    data = preset.to_dict()
+    data["env"]["id"] = "evilmod:FrozenLake-v1"
+    with pytest.raises(ValueError, match="env id must be one of FrozenLake-v1, .*'evilmod:"):
+        load_run(write_run(tmp_path / "run.npz", data))
+    assert not (tmp_path / "pwned").exists()
+
+
+def env_with(preset, **changes) -> dict:
+    data = preset.to_dict()
+    data["env"] = {**data["env"], **changes}
+    return data
+
+
+@pytest.mark.parametrize(
+    "env_changes, error, message",
+    [
+        ({"id": None}, TypeError, "env id must be a string, got NoneType"),
+        ({"id": ["FrozenLake-v1"]}, TypeError, "env id must be a string, got list"),
+        ({"id": "this:FrozenLake-v1"}, ValueError, "env id must be one of"),
+        ({"id": "CartPole-v1"}, ValueError, "env id must be one of"),
+        ({"id": "FrozenLake-v0"}, ValueError, "env id must be one of"),
+        ({"id": "ALE/Pong-v5"}, ValueError, "env id must be one of"),
+        ({"kwargs": {"map_name": None}}, ValueError, "map_name must be one of 4x4, 8x8, got None"),
+        (
+            {"kwargs": {"is_slippery": "no"}},
+            TypeError,
+            "is_slippery must be true or false, got str",
+        ),
+        ({"kwargs": {"success_rate": 1.5}}, ValueError, r"success_rate must be a finite number"),
+        ({"kwargs": {"max_episode_steps": -1}}, ValueError, r"max_episode_steps must be an .* -1"),
+        ({"kwargs": {"max_episode_steps": 10**12}}, ValueError, "max_episode_steps must be an"),
+        ({"kwargs": {"render_mode": "human"}}, ValueError, "takes no argument 'render_mode'"),
+        ({"kwargs": {"desc": ["FFF", "FFG"]}}, ValueError, "desc needs a start S and a goal G"),
+        ({"kwargs": {"desc": ["S" + "F" * 199] * 200}}, ValueError, "1024 cells, got 200x200"),
+        ({"kwargs": {"desc": ["SF", "FX"]}}, ValueError, "desc may hold only S, F, H and G"),
+        ({"success_return": float("nan")}, ValueError, "success_return must be a finite number"),
+        ({"time_buckets": 0}, ValueError, r"time_buckets must be an integer in \[1, 100\], got 0"),
+        ({"time_buckets": 101}, ValueError, r"time_buckets must be an integer in \[1, 100\], got"),
+        ({"bins": [10]}, ValueError, "FrozenLake-v1 is already tabular"),
+        ({"surprise": 1}, ValueError, r"env has unknown fields \['surprise'\]"),
+    ],
+)
+def test_a_bad_env_in_a_run_file_is_refused_before_anything_is_built(
+    tmp_path, preset, env_changes, error, message
 ):
-    path = save_run(tmp_path / "run.npz", np.zeros((16, 4)), config)
+    with pytest.raises(error, match=message):
+        load_run(write_run(tmp_path / "run.npz", env_with(preset, **env_changes)))
+
+
+@pytest.mark.parametrize(
+    "bins, message",
+    [
+        ([2**21, 2**21, 2**21], r"bins must be an integer in \[1, 10000\]"),
+        # the blog's extra top bin: (10,000 + 1)^3 states x 11 torques
+        ([10_000, 10_000, 10_000], "the Q-table would have 11,003,300,330,011 entries"),
+        ([0, 10, 10], r"bins must be an integer in \[1, 10000\], got 0"),
+    ],
+)
+def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
+    data = get_preset("pendulum-blog").to_dict()
+    data["env"]["bins"] = bins
+    with pytest.raises(ValueError, match=message):
+        load_run(write_run(tmp_path / "run.npz", data))
+
+
+@pytest.mark.parametrize(
+    "learning_changes, error, message",
+    [
+        ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str"),
+        ({"n_steps": True}, TypeError, "n_steps must be an integer, got bool"),
+        ({"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}}, ValueError, "epsilon kind"),
+        ({"epsilon": {"kind": "exponential", "n_steps": 3}}, ValueError, "unknown fields"),
+        ({"gamma": float("nan")}, ValueError, "gamma must be a finite number"),
+    ],
+)
+def test_bad_learning_fields_are_refused(tmp_path, preset, learning_changes, error, message):
+    data = preset.to_dict()
+    data["learning"] = {**data["learning"], **learning_changes}
+    with pytest.raises(error, match=message):
+        load_run(write_run(tmp_path / "run.npz", data))
+
+
+def test_an_interrupted_write_leaves_the_old_file_intact_and_no_half_file(
+    tmp_path, preset, monkeypatch
+):
+    path = save_run(tmp_path / "run.npz", np.zeros((16, 4)), preset, 0)
     before = path.read_bytes()
 
     def interrupted(*args):
@@ -114,8 +310,8 @@ def test_an_interrupted_write_leaves_the_old_file_intact_and_no_half_file(
 
     monkeypatch.setattr(os, "fsync", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        save_run(path, np.ones((16, 4)), config)
+        save_run(path, np.ones((16, 4)), preset, 0)
     with pytest.raises(KeyboardInterrupt):
-        save_run(tmp_path / "new.npz", np.ones((16, 4)), config)
+        save_run(tmp_path / "new.npz", np.ones((16, 4)), preset, 0)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]

@@ -1,0 +1,128 @@
+"""The input checks every public boundary of tabq uses, written once.
+
+A wrong type is a ``TypeError``, a wrong value a ``ValueError``; the message names the
+parameter, what was expected and what came. numpy scalars count as numbers (``np.int64(3)``
+is an integer, ``np.float32(0.1)`` a real); ``True`` and ``False`` count as neither.
+
+>>> check_int("n_episodes", np.int64(3), low=1)
+3
+>>> check_real("alpha", True, 0.0, 1.0)
+Traceback (most recent call last):
+...
+TypeError: alpha must be a real number, got bool True
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = ["check_bool", "check_discrete_env", "check_int", "check_q_table", "check_real"]
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{type(value).__name__} {text}"
+
+
+def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:
+    """``value`` as a Python int, checked to be an integer in ``[low, high]``.
+
+    Raises:
+        TypeError: if ``value`` is a bool or not an integer (a float ``2.0`` included).
+        ValueError: if it lies outside ``[low, high]``.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {_describe(value)}")
+    value = int(value)
+    if (low is not None and value < low) or (high is not None and value > high):
+        if high is None:
+            expected = f">= {low}"
+        elif low is None:
+            expected = f"<= {high}"
+        else:
+            expected = f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be an integer {expected}, got {value}")
+    return value
+
+
+def check_real(
+    name: str,
+    value,
+    low: float = -math.inf,
+    high: float = math.inf,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """``value`` as a Python float, checked to be a finite real in the interval from ``low``
+    to ``high`` (closed unless ``low_open``/``high_open``).
+
+    Raises:
+        TypeError: if ``value`` is a bool or not a real number.
+        ValueError: if it is NaN, infinite or outside the interval.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {_describe(value)}")
+    value = float(value)
+    above = value > low if low_open else value >= low
+    below = value < high if high_open else value <= high
+    if not (math.isfinite(value) and above and below):
+        interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+        raise ValueError(f"{name} must be a finite number in {interval}, got {value!r}")
+    return value
+
+
+def check_bool(name: str, value) -> bool:
+    """``value`` checked to be a bool (``np.bool_`` included); "no" or 0 is not one.
+
+    Raises:
+        TypeError: otherwise.
+    """
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be true or false, got {_describe(value)}")
+    return bool(value)
+
+
+def check_discrete_env(env: gym.Env) -> tuple[int, int]:
+    """Check that an env is tabular and return ``(n_states, n_actions)``.
+
+    Raises:
+        TypeError: if the observation or action space is not ``gymnasium.spaces.Discrete``,
+            naming the wrapper that would make it so.
+    """
+    fixes = {
+        "observation": "gymnasium.wrappers.DiscretizeObservation",
+        "action": "gymnasium.wrappers.DiscretizeAction",
+    }
+    for kind, space in (("observation", env.observation_space), ("action", env.action_space)):
+        if not isinstance(space, gym.spaces.Discrete):
+            raise TypeError(
+                f"tabular Q-learning needs a Discrete {kind} space, got {space}; "
+                f"wrap the env in a discretizing wrapper such as {fixes[kind]}"
+            )
+        if space.start != 0:
+            raise ValueError(f"the {kind} space must start at 0, got {space}")
+    return int(env.observation_space.n), int(env.action_space.n)
+
+
+def check_q_table(q_table, shape: tuple[int, int], stacked: bool = False) -> None:
+    """Check a Q-table (or, with ``stacked``, a stack of them) fits ``(n_states, n_actions)``.
+
+    Raises:
+        TypeError: if it is not a float numpy array.
+        ValueError: if its shape does not fit, or it holds NaN or infinite values.
+    """
+    if not isinstance(q_table, np.ndarray) or q_table.dtype.kind != "f":
+        raise TypeError(f"a Q-table must be a float numpy array, got {_describe(q_table)}")
+    expected = "(n_runs, {}, {})" if stacked else "({}, {})"
+    if q_table.ndim != 2 + stacked or q_table.shape[-2:] != tuple(shape):
+        raise ValueError(
+            f"Q-table must have shape {expected.format(*shape)} for this env, got {q_table.shape}"
+        )
+    if not np.all(np.isfinite(q_table)):
+        raise ValueError("Q-table holds NaN or infinite values")

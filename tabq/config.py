@@ -1,0 +1,165 @@
+"""Training configuration as data: the hyperparameters, the periodic test, the preset.
+
+Each is a frozen dataclass that checks its fields when it is made, and round-trips through
+JSON: ``Preset.from_dict(preset.to_dict()) == preset``. An epsilon schedule is stored with
+its kind (``{"kind": "exponential", ...}``), never guessed from which keys are present.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from tabq.checks import check_bool, check_int, check_real
+from tabq.envs import EnvConfig, _known_fields
+from tabq.policy import ExponentialDecay, LinearDecay
+
+__all__ = ["ENGINES", "TEST_KINDS", "CheckpointTest", "Preset", "QLearningConfig"]
+
+MAX_STEPS = 10**12
+"""The largest step budget accepted (about a day at 10M steps/s)."""
+SCHEDULES = {"exponential": ExponentialDecay, "linear": LinearDecay}
+"""Epsilon schedules by the kind a config file names."""
+
+
+@dataclass(frozen=True)
+class QLearningConfig:
+    """The hyperparameters of tabular Q-learning. Defaults are the blog's FrozenLake run."""
+
+    alpha: float = 0.1
+    """learning rate, in (0, 1]."""
+    gamma: float = 0.99
+    """discount factor, in [0, 1]."""
+    n_steps: int = 100_000
+    """environment steps to train for (all episodes together)."""
+    epsilon: ExponentialDecay | LinearDecay = field(default_factory=ExponentialDecay)
+    """exploration rate as a function of the step."""
+    random_ties: bool = True
+    """break ties among greedy actions uniformly at random; False takes ``np.argmax``'s
+    first tied action (to measure what random tie-breaking is worth)."""
+    truncation_is_terminal: bool = False
+    """the blog's choice: a time-limit truncation ends the bootstrap like a terminal state.
+    False (correct) bootstraps from the state reached when time ran out."""
+    callback_freq: int = 5_000
+    """steps between two calls of the callback (the periodic greedy test)."""
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__  # frozen: store numpy scalars as Python numbers
+        set_field(self, "alpha", check_real("alpha", self.alpha, 0.0, 1.0, low_open=True))
+        set_field(self, "gamma", check_real("gamma", self.gamma, 0.0, 1.0))
+        set_field(self, "n_steps", check_int("n_steps", self.n_steps, 1, MAX_STEPS))
+        set_field(self, "callback_freq", check_int("callback_freq", self.callback_freq, 1))
+        if not isinstance(self.epsilon, (ExponentialDecay, LinearDecay)):
+            raise TypeError(
+                "epsilon must be an ExponentialDecay or a LinearDecay, "
+                f"got {type(self.epsilon).__name__}"
+            )
+        check_bool("random_ties", self.random_ties)
+        check_bool("truncation_is_terminal", self.truncation_is_terminal)
+
+    def to_dict(self) -> dict:
+        kind = next(name for name, cls in SCHEDULES.items() if isinstance(self.epsilon, cls))
+        return {
+            **dataclasses.asdict(self),
+            "epsilon": {"kind": kind, **dataclasses.asdict(self.epsilon)},
+        }
+
+    @classmethod
+    def from_dict(cls, data) -> QLearningConfig:
+        data = dict(_known_fields(cls, data, "learning"))
+        if "epsilon" in data:
+            if not isinstance(data["epsilon"], dict):
+                kind = type(data["epsilon"]).__name__
+                raise TypeError(f"epsilon must be a JSON object, got {kind}")
+            schedule = dict(data["epsilon"])
+            kind = schedule.pop("kind", None)
+            if kind not in SCHEDULES:
+                raise ValueError(
+                    f"epsilon kind must be one of {', '.join(SCHEDULES)}, got {str(kind)[:40]!r}"
+                )
+            data["epsilon"] = SCHEDULES[kind](**_known_fields(SCHEDULES[kind], schedule, kind))
+        return cls(**data)
+
+
+TEST_KINDS = ("exact", "episodes", "blog")
+ENGINES = ("scalar", "batched")
+
+
+@dataclass(frozen=True)
+class CheckpointTest:
+    """The periodic greedy test that picks the best checkpoint (see :mod:`tabq.evaluation`)."""
+
+    kind: str | None = "exact"
+    """"exact" (policy evaluation on P), "episodes" (whole greedy episodes), "blog" (greedy
+    steps, the blog's protocol), or None for no test (the final Q-table is kept)."""
+    length: int = 1_000
+    """episodes per test for "episodes", steps per test for "blog"."""
+
+    def __post_init__(self) -> None:
+        if self.kind is not None and self.kind not in TEST_KINDS:
+            raise ValueError(
+                f"test kind must be one of {TEST_KINDS} or None, got {str(self.kind)[:40]!r}"
+            )
+        check_int("test length", self.length, 1, 1_000_000)
+
+    @classmethod
+    def from_dict(cls, data) -> CheckpointTest:
+        return cls(**_known_fields(cls, data, "test"))
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named, reproducible training configuration."""
+
+    name: str
+    description: str
+    env: EnvConfig
+    learning: QLearningConfig
+    test: CheckpointTest = field(default_factory=CheckpointTest)
+    engine: str = "scalar"
+    """"scalar" (the tutorial's loop, one env) or "batched" (numpy vector envs)."""
+    n_envs: int = 1
+    """sub-envs per run on the batched engine."""
+
+    def __post_init__(self) -> None:
+        for name in ("name", "description"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or len(value) > 1_000:
+                raise TypeError(f"preset {name} must be a string of at most 1000 characters")
+        for name, cls in (
+            ("env", EnvConfig),
+            ("learning", QLearningConfig),
+            ("test", CheckpointTest),
+        ):
+            if not isinstance(getattr(self, name), cls):
+                raise TypeError(f"preset {name} must be a {cls.__name__}")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {str(self.engine)[:40]!r}")
+        check_int("n_envs", self.n_envs, 1, 1_000_000)
+        if self.engine == "scalar" and self.n_envs != 1:
+            raise ValueError(f"the scalar engine runs one env, got n_envs={self.n_envs}")
+
+    def to_dict(self) -> dict:
+        """The preset as JSON-ready data (see :meth:`from_dict`)."""
+        return {
+            **dataclasses.asdict(self),
+            "env": self.env.to_dict(),
+            "learning": self.learning.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, data) -> Preset:
+        """The inverse of :meth:`to_dict`, checking every field on the way.
+
+        Raises:
+            TypeError, ValueError: for a missing or unknown field or a bad value.
+        """
+        data = dict(_known_fields(cls, data, "preset"))
+        missing = [name for name in ("name", "description", "env", "learning") if name not in data]
+        if missing:
+            raise ValueError(f"preset lacks {', '.join(missing)}")
+        data["env"] = EnvConfig.from_dict(data["env"])
+        data["learning"] = QLearningConfig.from_dict(data["learning"])
+        if "test" in data:
+            data["test"] = CheckpointTest.from_dict(data["test"])
+        return cls(**data)

@@ -1,0 +1,117 @@
+"""The Python API's boundary: one set of checks, the same answer everywhere."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from tabq.checks import check_bool, check_int, check_real
+from tabq.config import QLearningConfig
+from tabq.envs import EnvConfig
+from tabq.evaluation import BlogTest, VectorEpisodeTest, bootstrap_ci, greedy_returns
+from tabq.learner import q_learning
+from tabq.planning import tabular_model, value_iteration
+from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.presets import held_out_returns
+from tabq.recording import record_frames
+from tabq.vector_envs import TabularVectorEnv
+from tabq.wrappers import gaussian_kernel_torques
+
+
+@pytest.mark.parametrize("value", [3, np.int64(3), np.uint8(3)])
+def test_integers_of_any_kind_are_integers(value):
+    assert check_int("n", value, low=1) == 3 and type(check_int("n", value)) is int
+
+
+@pytest.mark.parametrize("value", [0.5, np.float32(0.5), np.float64(0.5), 1])
+def test_reals_of_any_kind_are_reals(value):
+    assert check_real("x", value, 0.0, 1.0) == float(value)
+
+
+@pytest.mark.parametrize("check", [check_int, check_real])
+@pytest.mark.parametrize("value", [True, np.bool_(False)])
+def test_bools_are_not_numbers(check, value):
+    with pytest.raises(TypeError, match=r"x must be an? (integer|real number), got bool"):
+        check("x", value)
+
+
+def test_bool_checks_refuse_strings_and_numbers():
+    for value in ("no", 0, None):
+        with pytest.raises(TypeError, match="flag must be true or false"):
+            check_bool("flag", value)
+
+
+def frozen_lake():
+    return gym.make("FrozenLake-v1")
+
+
+@pytest.mark.parametrize(
+    "call, error, message",
+    [
+        (lambda: QLearningConfig(alpha=True), TypeError, "alpha must be a real number, got bool"),
+        (lambda: QLearningConfig(n_steps=2.0), TypeError, "n_steps must be an integer, got float"),
+        (lambda: ExponentialDecay(factor=True), TypeError, "epsilon factor must be a real number"),
+        (lambda: ExponentialDecay(floor=float("nan")), ValueError, "epsilon floor must be a fin"),
+        (lambda: LinearDecay(n_steps=10.0), TypeError, "epsilon n_steps must be an integer"),
+        (lambda: BlogTest(frozen_lake(), n_steps=2.5), TypeError, "n_steps must be an integer"),
+        (
+            lambda: record_frames(
+                gym.make("FrozenLake-v1", render_mode="rgb_array"),
+                np.zeros((16, 4)),
+                n_episodes=2.0,
+            ),
+            TypeError,
+            "n_episodes must be an integer, got float 2.0",
+        ),
+        (
+            lambda: VectorEpisodeTest(TabularVectorEnv(frozen_lake(), 4), n_runs=0),
+            ValueError,
+            r"n_runs must be an integer in \[1, 4\], got 0",
+        ),
+        (
+            lambda: held_out_returns(EnvConfig("FrozenLake-v1"), np.zeros((2, 64, 4))),
+            ValueError,
+            r"q_tables must have shape \(n_runs, 16, 4\) or \(16, 4\) for this env, got \(2, 64",
+        ),
+        (
+            lambda: greedy_returns(frozen_lake(), np.zeros((16, 4), dtype=int), 3),
+            TypeError,
+            "a Q-table must be a float numpy array",
+        ),
+        (
+            lambda: value_iteration(tabular_model(frozen_lake()), gamma=1.5),
+            ValueError,
+            r"gamma must be a finite number in \[0.0, 1.0\], got 1.5",
+        ),
+        (
+            lambda: value_iteration(tabular_model(frozen_lake()), 0.9, horizon=-5),
+            ValueError,
+            "horizon must be an integer >= 1, got -5",
+        ),
+        (
+            lambda: bootstrap_ci(np.ones(3), n_resamples=0),
+            ValueError,
+            r"n_resamples must be an integer in \[1, 1000000\], got 0",
+        ),
+        (
+            lambda: gaussian_kernel_torques(amplitude=float("nan")),
+            ValueError,
+            "amplitude must be a finite number",
+        ),
+        (
+            lambda: q_learning(frozen_lake(), QLearningConfig(n_steps=10), seed=None),
+            TypeError,
+            "seed must be an integer, got NoneType",
+        ),
+    ],
+)
+def test_bad_arguments_get_one_clear_error(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
+
+
+def test_numpy_scalars_are_accepted_where_python_numbers_are():
+    config = QLearningConfig(alpha=np.float32(0.1), n_steps=np.int64(10), gamma=np.float64(0.9))
+    assert q_learning(frozen_lake(), config, seed=np.int64(0), progress=False).q_table.shape == (
+        16,
+        4,
+    )

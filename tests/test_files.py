@@ -1,0 +1,64 @@
+import os
+import stat
+
+import pytest
+
+from tabq.files import check_writable, write_atomically
+
+
+def test_a_new_file_honours_the_umask(tmp_path):
+    old = os.umask(0o027)
+    try:
+        path = write_atomically(tmp_path / "new.bin", b"data")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o640
+
+
+def test_an_existing_file_keeps_its_mode(tmp_path):
+    path = tmp_path / "old.bin"
+    path.write_bytes(b"old")
+    path.chmod(0o600)
+    write_atomically(path, b"new")
+    assert path.read_bytes() == b"new"
+    assert stat.S_IMODE(path.stat().st_mode) == 0o600
+
+
+def test_a_fifo_is_refused_and_left_in_place(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="refusing to write .*pipe: it is not a regular file"):
+        write_atomically(fifo, b"data")
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
+
+
+def test_a_symlink_is_refused_and_its_target_untouched(tmp_path):
+    target = tmp_path / "target.bin"
+    target.write_bytes(b"keep")
+    link = tmp_path / "link.bin"
+    link.symlink_to(target)
+    with pytest.raises(ValueError, match="refusing to write .*link.bin: it is a symlink"):
+        write_atomically(link, b"data")
+    assert link.is_symlink() and target.read_bytes() == b"keep"
+
+
+def test_a_directory_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="it is a directory"):
+        write_atomically(tmp_path, b"data")
+
+
+def test_a_character_device_is_refused_before_writing():
+    with pytest.raises(ValueError, match="/dev/null: it is not a regular file"):
+        check_writable("/dev/null")
+
+
+def test_a_path_under_a_file_is_refused(tmp_path):
+    (tmp_path / "file").write_bytes(b"")
+    with pytest.raises(ValueError, match="is a file, not a folder"):
+        check_writable(tmp_path / "file" / "run.npz")
+
+
+def test_missing_folders_are_created(tmp_path):
+    path = write_atomically(tmp_path / "a" / "b" / "run.npz", b"data")
+    assert path.read_bytes() == b"data"
