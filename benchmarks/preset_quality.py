@@ -52,7 +52,7 @@ def measure_preset(name: str, n_seeds: int, n_episodes: int, report=print) -> di
         figures["best_test"].append(result.best_score)
         line = f"  seed {seed}: {n_episodes} fresh episodes {fresh.mean():9.3f} ± {fresh.std():.3f}"
         if model is not None:
-            figures["scores"].append(tabq.greedy_return(model, result.best_q_table))
+            figures["scores"].append(tabq.exact_greedy_return(model, result.best_q_table))
             line += f", exact success {figures['scores'][-1]:.4f}"
         else:
             figures["scores"].append(fresh.mean())

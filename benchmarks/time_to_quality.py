@@ -83,7 +83,7 @@ def ten_frozenlake8x8_runs() -> None:
     started = time.perf_counter()
     result = tabq.train_runs(preset, seeds=list(range(10)), progress=False)
     seconds = time.perf_counter() - started
-    success = tabq.greedy_return(tabq.tabular_model(preset.env.make()), result.best_q_tables)
+    success = tabq.exact_greedy_return(tabq.tabular_model(preset.env.make()), result.best_q_tables)
     print(
         f"10 runs of frozenlake8x8 (1M steps each) in one batched call: {seconds:.1f} s; "
         f"exact success {success.min():.4f} to {success.max():.4f}"
