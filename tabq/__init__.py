@@ -6,16 +6,15 @@ the README and the command line use re-exported here, grouped in ``__all__`` by 
 
 from importlib.metadata import version
 
-from tabq import plots
-from tabq.batched import BatchedResult, batched_q_learning
+from tabq import engine, plots
 from tabq.config import CheckpointTest, Preset, QLearningConfig
+from tabq.engine import RunsResult
 from tabq.envs import EnvConfig
 from tabq.evaluation import (
     EVALUATION_SEED,
     TEST_SEED,
     BlogTest,
     ExactTest,
-    VectorEpisodeTest,
     bootstrap_ci,
     greedy_returns,
     keep_best,
@@ -33,15 +32,12 @@ from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import PRESETS, get_preset, held_out_returns, train_preset, train_runs
 from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
-from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
     AngleFeatures,
     BoxBins,
     DiscreteActions,
     DiscretizeBox,
     TimeBuckets,
-    VectorAngleFeatures,
-    VectorDiscretizeBox,
     angle_features,
     bin_indices,
     gaussian_kernel_torques,
@@ -50,6 +46,7 @@ from tabq.wrappers import (
 __version__ = version("tabq")
 
 __all__ = [
+    "engine",
     "plots",
     # choosing actions
     "ExponentialDecay",
@@ -63,19 +60,14 @@ __all__ = [
     "q_learning",
     "td_target",
     "td_update",
-    "BatchedResult",
-    "batched_q_learning",
+    "RunsResult",
     # envs and wrappers
     "EnvConfig",
-    "PendulumVectorEnv",
-    "TabularVectorEnv",
     "AngleFeatures",
     "BoxBins",
     "DiscreteActions",
     "DiscretizeBox",
     "TimeBuckets",
-    "VectorAngleFeatures",
-    "VectorDiscretizeBox",
     "angle_features",
     "bin_indices",
     "gaussian_kernel_torques",
@@ -91,7 +83,6 @@ __all__ = [
     "TEST_SEED",
     "BlogTest",
     "ExactTest",
-    "VectorEpisodeTest",
     "bootstrap_ci",
     "greedy_returns",
     "keep_best",

@@ -82,7 +82,7 @@ class QLearningConfig:
 
 
 TEST_KINDS = ("exact", "episodes", "blog")
-ENGINES = ("scalar", "batched")
+ENGINES = ("scalar", "compiled")
 
 
 @dataclass(frozen=True)
@@ -117,9 +117,10 @@ class Preset:
     learning: QLearningConfig
     test: CheckpointTest = field(default_factory=CheckpointTest)
     engine: str = "scalar"
-    """"scalar" (the tutorial's loop, one env) or "batched" (numpy vector envs)."""
+    """"scalar" (the tutorial's loop on gymnasium's env) or "compiled" (the same loop,
+    compiled: :mod:`tabq.engine`)."""
     n_envs: int = 1
-    """sub-envs per run on the batched engine."""
+    """envs per run on the compiled engine, stepped in turn."""
 
     def __post_init__(self) -> None:
         for name in ("name", "description"):

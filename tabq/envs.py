@@ -25,16 +25,11 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 
 from tabq.checks import check_bool, check_int, check_real
-from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
     AngleFeatures,
     DiscreteActions,
     DiscretizeBox,
     TimeBuckets,
-    VectorAngleFeatures,
-    VectorDiscreteActions,
-    VectorDiscretizeBox,
-    VectorTimeBuckets,
 )
 
 __all__ = [
@@ -236,42 +231,18 @@ class EnvConfig:
             )
         return checked
 
-    def _wrappers(self) -> list[tuple[type, type, tuple]]:
-        """The wrappers in the order they apply, as (single-env wrapper, vector-env
-        wrapper, arguments): one list feeds both builds."""
-        wrappers = []
-        if self.angle_features:
-            wrappers.append((AngleFeatures, VectorAngleFeatures, ()))
-        if self.bins is not None:
-            bins = (self.bins, self.bins_low, self.bins_high, self.extra_top_bin)
-            wrappers.append((DiscretizeBox, VectorDiscretizeBox, bins))
-        if self.actions is not None:
-            wrappers.append((DiscreteActions, VectorDiscreteActions, (self.actions,)))
-        if self.time_buckets is not None:
-            wrappers.append((TimeBuckets, VectorTimeBuckets, (self.time_buckets,)))
-        return wrappers
-
     def make(self, render_mode: str | None = None) -> gym.Env:
-        """A new instance of the env, wrapped."""
+        """A new instance of the env, wrapped (the compiled engine reads its arrays off it)."""
         env = gym.make(self.id, render_mode=render_mode, **self.kwargs)
-        for wrapper, _, arguments in self._wrappers():
-            env = wrapper(env, *arguments)
+        if self.angle_features:
+            env = AngleFeatures(env)
+        if self.bins is not None:
+            env = DiscretizeBox(env, self.bins, self.bins_low, self.bins_high, self.extra_top_bin)
+        if self.actions is not None:
+            env = DiscreteActions(env, self.actions)
+        if self.time_buckets is not None:
+            env = TimeBuckets(env, self.time_buckets)
         return env
-
-    def make_vector(self, num_envs: int) -> gym.vector.VectorEnv:
-        """``num_envs`` copies as one of tabq's numpy vector envs (same-step autoreset), with
-        the same wrappers: a toy-text env from its transition table, Pendulum-v1 from its
-        equations."""
-        env = gym.make(self.id, **self.kwargs)
-        if self.id == "Pendulum-v1":
-            vector_env = PendulumVectorEnv(
-                num_envs, env.spec.max_episode_steps, g=self.kwargs.get("g", 10.0)
-            )
-        else:
-            vector_env = TabularVectorEnv(env, num_envs)
-        for _, wrapper, arguments in self._wrappers():
-            vector_env = wrapper(vector_env, *arguments)
-        return vector_env
 
     def to_dict(self) -> dict:
         """The fields as JSON-ready data."""

@@ -31,8 +31,6 @@ __all__ = [
     "greedy_returns",
     "keep_best",
     "success_rate",
-    "vector_greedy_returns",
-    "VectorEpisodeTest",
 ]
 
 EVALUATION_SEED = 1_000_003
@@ -204,80 +202,12 @@ class EpisodeTest:
         return float(np.mean(greedy_returns(self.env, q_table, self.n_episodes, seed)))
 
 
-def vector_greedy_returns(
-    vector_env: gym.vector.VectorEnv, q_tables: np.ndarray, seed: int = EVALUATION_SEED
-) -> np.ndarray:
-    """Undiscounted returns of one greedy episode per sub-env, all stepped at once.
-
-    The sub-envs are split evenly among the ``R`` stacked Q-tables: with ``R * n`` sub-envs,
-    run ``r`` plays sub-envs ``r * n .. r * n + n - 1``. Every run sees the same ``n`` episodes
-    (sub-env ``j`` of each run is reset with seed ``seed + j``), so runs are compared on equal
-    terms. Each sub-env's first episode counts; the vector env keeps stepping the finished
-    ones until the last episode ends, and their later steps are ignored.
-
-    Args:
-        vector_env: a vector env with Discrete single spaces and same-step autoreset.
-        q_tables: shape (R, n_states, n_actions), or (n_states, n_actions) for one run.
-        seed: the first episode's seed.
-
-    Returns:
-        Shape (R, n) (or (n,) for one table).
-    """
-    stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
-    n_states = vector_env.single_observation_space.n
-    check_q_table(stacked, (n_states, vector_env.single_action_space.n), stacked=True)
-    n_runs, n_envs = len(stacked), vector_env.num_envs
-    if n_envs % n_runs:
-        raise ValueError(f"{n_envs} sub-envs do not split evenly among {n_runs} Q-tables")
-    n_episodes = n_envs // n_runs
-    runs = np.repeat(np.arange(n_runs), n_episodes)
-    rng = np.random.default_rng(seed)
-    obs, _ = vector_env.reset(seed=[seed + j for j in range(n_episodes)] * n_runs)
-    returns, running = np.zeros(n_envs), np.ones(n_envs, dtype=bool)
-    while running.any():
-        q_values = stacked[runs, obs]
-        actions = greedy_action(q_values, rng.random(q_values.shape))
-        obs, rewards, terminated, truncated, _ = vector_env.step(actions)
-        returns += np.where(running, rewards, 0.0)
-        running &= ~(terminated | truncated)
-    returns = returns.reshape(n_runs, n_episodes)
-    return returns if q_tables.ndim == 3 else returns[0]
-
-
-class VectorEpisodeTest:
-    """Mean greedy return of each of R runs over ``n_episodes`` episodes, on a vector env.
-
-    The batched engine's :class:`EpisodeTest`: one call plays ``R * n_episodes`` episodes at
-    once (see :func:`vector_greedy_returns`), new ones each call.
-
-    Args:
-        vector_env: ``R * n_episodes`` sub-envs.
-        n_runs: R.
-        seed: the first test's first episode seed.
-    """
-
-    def __init__(self, vector_env: gym.vector.VectorEnv, n_runs: int, seed: int = TEST_SEED):
-        n_runs = check_int("n_runs", n_runs, 1, vector_env.num_envs)
-        if vector_env.num_envs % n_runs:
-            raise ValueError(
-                f"{vector_env.num_envs} sub-envs do not split evenly into {n_runs} runs"
-            )
-        self.vector_env, self.n_runs = vector_env, n_runs
-        self.n_episodes = vector_env.num_envs // n_runs
-        self._next_seed = seed
-
-    def __call__(self, q_tables: np.ndarray) -> np.ndarray:
-        returns = vector_greedy_returns(self.vector_env, q_tables, self._next_seed)
-        self._next_seed += self.n_episodes
-        return returns.mean(axis=-1)
-
-
 class ExactTest:
     """The exact expected greedy return, by policy evaluation on the env's ``P``.
 
     No sampling, so no selection bias: the best checkpoint is truly the best. Needs a
     toy-text env (see :func:`tabq.planning.tabular_model`). Scores one Q-table, or a stack
-    of them (the batched engine's) at once.
+    of them (the compiled engine's runs) at once.
     """
 
     def __init__(self, env: gym.Env, gamma: float = 1.0):

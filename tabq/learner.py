@@ -13,7 +13,8 @@ The loop mirrors the series' pseudocode line for line::
         s = reset() if the episode ended, else s'
 
 The TD target and the update are written once, on numpy arrays, in :func:`td_target` and
-:func:`td_update`; the batched engine calls the same two functions.
+:func:`td_update`; the compiled engine (:mod:`tabq.engine`) runs this same loop as machine
+code, and a test holds the two equal bit for bit.
 """
 
 from __future__ import annotations
@@ -133,8 +134,8 @@ def q_learning(
     with tqdm(total=config.n_steps, disable=not progress, desc="Q-learning", unit="step") as bar:
         for step in range(config.n_steps):
             epsilon = config.epsilon(step)
-            # one draw a step, used as tabq.epsilon_greedy_action documents (explore?, which
-            # random action, tie keys), so the batched engine can replay the same stream
+            # one draw a step, always n_actions + 2 numbers: explore?, which random action,
+            # the tie keys; so the compiled engine can replay the same stream
             uniforms = rng.random(n_actions + 2)
             if uniforms[0] < epsilon:
                 action = int(uniforms[1] * n_actions)

@@ -1,7 +1,8 @@
 """Action selection: greedy with uniform random tie-breaking, epsilon-greedy, epsilon schedules.
 
-Every function here works on one row of Q-values (shape ``(n_actions,)``) and on a batch of
-rows (shape ``(..., n_actions)``) alike, so the scalar learner and the batched one share them.
+:func:`greedy_action` works on one row of Q-values (shape ``(n_actions,)``) and on a batch
+of rows (shape ``(..., n_actions)``) alike; the compiled engine makes the same choice from
+the same random keys (see :mod:`tabq.kernels`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 
 from tabq.checks import check_int, check_real
 
-__all__ = ["ExponentialDecay", "LinearDecay", "epsilon_greedy_action", "greedy_action"]
+__all__ = ["ExponentialDecay", "LinearDecay", "greedy_action"]
 
 
 def greedy_action(
@@ -56,46 +57,6 @@ def greedy_action(
     # maximizers score 1 + key in [1, 2), the others key in [0, 1)
     is_max = q_values == q_values.max(axis=-1, keepdims=True)
     return np.argmax(is_max + random_keys, axis=-1)
-
-
-def epsilon_greedy_action(
-    q_values: np.ndarray, epsilon: float, uniforms: np.ndarray, random_ties: bool = True
-) -> np.ndarray:
-    """With probability epsilon a uniformly random action, otherwise :func:`greedy_action`.
-
-    All the randomness comes in as ``n_actions + 2`` uniforms per row, used as::
-
-        explore       = uniforms[..., 0] < epsilon
-        random action = floor(uniforms[..., 1] * n_actions)
-        tie keys      = uniforms[..., 2:]
-
-    so that a step always consumes the same numbers, whatever it decides.
-
-    >>> uniforms = np.array([0.05, 0.6, 0.3, 0.9])
-    >>> int(epsilon_greedy_action(np.array([0.0, 1.0]), 0.1, uniforms))  # 0.05 < 0.1: explore
-    1
-    >>> int(epsilon_greedy_action(np.array([1.0, 0.0]), 0.0, uniforms))  # greedy
-    0
-
-    Args:
-        q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
-        epsilon: the exploration probability, in [0, 1].
-        uniforms: uniforms in [0, 1), shape ``(..., n_actions + 2)``.
-        random_ties: see :func:`greedy_action`.
-
-    Returns:
-        The chosen actions, shape ``q_values.shape[:-1]``.
-    """
-    n_actions = q_values.shape[-1]
-    if uniforms.shape != (*q_values.shape[:-1], n_actions + 2):
-        raise ValueError(
-            f"uniforms must have shape {(*q_values.shape[:-1], n_actions + 2)}, "
-            f"got {uniforms.shape}"
-        )
-    explore = uniforms[..., 0] < epsilon
-    random_actions = (uniforms[..., 1] * n_actions).astype(np.int64)
-    greedy = greedy_action(q_values, uniforms[..., 2:], random_ties)
-    return np.where(explore, random_actions, greedy)
 
 
 def _check_start_and_floor(schedule) -> None:

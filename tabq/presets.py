@@ -10,20 +10,11 @@ import dataclasses
 
 import numpy as np
 
-from tabq.batched import BatchedResult, batched_q_learning
-from tabq.checks import check_int
+from tabq import engine
 from tabq.config import CheckpointTest, Preset, QLearningConfig
+from tabq.engine import RunsResult, held_out_returns
 from tabq.envs import EnvConfig
-from tabq.evaluation import (
-    EVALUATION_SEED,
-    MAX_EVALUATION_EPISODES,
-    TEST_SEED,
-    BlogTest,
-    EpisodeTest,
-    ExactTest,
-    VectorEpisodeTest,
-    vector_greedy_returns,
-)
+from tabq.evaluation import TEST_SEED, BlogTest, ExactTest
 from tabq.learner import TrainResult, q_learning
 from tabq.policy import ExponentialDecay
 from tabq.wrappers import gaussian_kernel_torques
@@ -38,22 +29,28 @@ __all__ = [
 ]
 
 
-def make_test(test: CheckpointTest, env: EnvConfig, seed: int, n_runs: int | None = None):
-    """The periodic test as a callable ``q_table -> score``, on its own instance of the env.
+def make_test(test: CheckpointTest, env: EnvConfig, seeds: list[int]):
+    """The periodic test of runs with these training seeds, on its own instances of the env.
 
-    With ``n_runs`` (the batched engine), a callable ``q_tables -> scores`` instead.
+    One seed (the scalar loop): a callable ``q_table -> score``, seeded ``TEST_SEED + seed``.
+    Several (the compiled engine): a callable ``q_tables -> scores``; every run is then
+    tested on the same episodes, or, for the blog's test, each on its own env seeded as the
+    scalar loop seeds it.
     """
+    test_seeds = [TEST_SEED + seed for seed in seeds]
     if test.kind == "exact":
         return ExactTest(env.make())
-    if test.kind == "episodes" and n_runs is not None:
-        return VectorEpisodeTest(env.make_vector(n_runs * test.length), n_runs, seed)
     if test.kind == "episodes":
-        return EpisodeTest(env.make(), n_episodes=test.length, seed=seed)
-    if test.kind == "blog" and n_runs is None:
-        return BlogTest(env.make(), n_steps=test.length, seed=seed)
+        return engine.EpisodeTest(env, n_episodes=test.length, seed=test_seeds[0])
     if test.kind == "blog":
-        raise ValueError("the blog's test runs on the scalar engine only")
+        tests = [BlogTest(env.make(), n_steps=test.length, seed=seed) for seed in test_seeds]
+        return lambda q_tables: np.array([t(q) for t, q in zip(tests, q_tables, strict=True)])
     return None
+
+
+def _single(test):
+    """A test of stacked tables, applied to one table."""
+    return None if test is None else (lambda q_table: float(test(q_table[None])[0]))
 
 
 BLOG_TORQUES = tuple(gaussian_kernel_torques(11, sigma=0.5).round(6).tolist())
@@ -77,12 +74,12 @@ PRESETS: dict[str, Preset] = {
                 callback_freq=5_000,
             ),
             test=CheckpointTest("exact"),
+            engine="compiled",
         ),
         Preset(
             name="frozenlake8x8",
             description="FrozenLake8x8-v1 slippery, 200-step limit: alpha 0.05, gamma 0.999, "
-            "1M steps, epsilon x0.99999 a step to 0.1, best checkpoint by exact test, "
-            "batched engine with 16 envs",
+            "1M steps, epsilon x0.99999 a step to 0.1, best checkpoint by exact test",
             env=EnvConfig("FrozenLake8x8-v1", {"is_slippery": True}, success_return=1.0),
             learning=QLearningConfig(
                 alpha=0.05,
@@ -92,8 +89,7 @@ PRESETS: dict[str, Preset] = {
                 callback_freq=10_000,
             ),
             test=CheckpointTest("exact"),
-            engine="batched",
-            n_envs=16,
+            engine="compiled",
         ),
         Preset(
             name="pendulum-blog",
@@ -112,28 +108,28 @@ PRESETS: dict[str, Preset] = {
                 callback_freq=5_000,
             ),
             test=CheckpointTest("blog", length=1_000),
+            engine="compiled",
         ),
         Preset(
             name="pendulum",
-            description="Pendulum-v1 tuned: angle/velocity in 51x41 bins, 9 kernel torques, "
-            "alpha 0.2, gamma 0.99, epsilon x0.9999995 a step to 0.05, 20M steps on the "
-            "batched engine (1,024 envs), bootstrapping on truncation",
+            description="Pendulum-v1 tuned: angle/velocity in 71x61 bins, 9 kernel torques, "
+            "alpha 0.1, gamma 0.99, epsilon x0.9999999 a step to 0.05, 80M steps, "
+            "bootstrapping on truncation, best of 10 tests of 500 episodes",
             env=EnvConfig(
                 "Pendulum-v1",
                 angle_features=True,
-                bins=(51, 41),
+                bins=(71, 61),
                 actions=tuple(gaussian_kernel_torques(9, sigma=0.5).round(6).tolist()),
             ),
             learning=QLearningConfig(
-                alpha=0.2,
+                alpha=0.1,
                 gamma=0.99,
-                n_steps=20_480_000,
-                epsilon=ExponentialDecay(1.0, 0.9999995, 0.05),
-                callback_freq=2_048_000,
+                n_steps=80_000_000,
+                epsilon=ExponentialDecay(1.0, 0.9999999, 0.05),
+                callback_freq=8_000_000,
             ),
             test=CheckpointTest("episodes", length=500),
-            engine="batched",
-            n_envs=1024,
+            engine="compiled",
         ),
     )
 }
@@ -167,9 +163,9 @@ def train_preset(
     The periodic test runs on its own instance of the env, seeded ``TEST_SEED + seed``:
     apart from training and from the held-out evaluation.
     """
-    if preset.engine == "batched":
+    if preset.engine == "compiled":
         return train_runs(preset, [seed], n_steps, progress).run(0)
-    test = make_test(preset.test, preset.env, seed=TEST_SEED + seed)
+    test = _single(make_test(preset.test, preset.env, [seed]))
     return q_learning(
         preset.env.make(), _learning(preset, n_steps), seed=seed, callback=test, progress=progress
     )
@@ -181,40 +177,25 @@ def train_runs(
     n_steps: int | None = None,
     progress: bool = True,
     **changes,
-) -> BatchedResult:
-    """Train one independent run of ``preset`` per seed, all at once on the batched engine
-    (``preset.n_envs`` sub-envs per run, whatever engine the preset names).
+) -> RunsResult:
+    """Train one independent run of ``preset`` per seed, all at once on the compiled engine
+    (``preset.n_envs`` envs per run, whatever engine the preset names). Run ``r`` is the run
+    ``train_preset(preset, seeds[r])`` trains, bit for bit, when its test is the same.
 
     ``changes`` replace fields of the preset's learning config (``alpha=0.05``, ...), for
     experiments that vary one thing at a time.
     """
-    vector_env = preset.env.make_vector(len(seeds) * preset.n_envs)
-    test = make_test(preset.test, preset.env, TEST_SEED + seeds[0], n_runs=len(seeds))
+    seeds = list(seeds)
+    if not seeds:
+        raise ValueError("train_runs needs at least one seed, got none")
+    test = make_test(preset.test, preset.env, seeds)
     learning = dataclasses.replace(_learning(preset, n_steps), **changes)
-    return batched_q_learning(vector_env, learning, seeds=seeds, callback=test, progress=progress)
+    return engine.train_runs(
+        preset.env, learning, seeds=seeds, n_envs=preset.n_envs, callback=test, progress=progress
+    )
 
 
 def _learning(preset: Preset, n_steps: int | None) -> QLearningConfig:
     if n_steps is None:
         return preset.learning
     return dataclasses.replace(preset.learning, n_steps=n_steps)
-
-
-def held_out_returns(
-    env: EnvConfig, q_tables: np.ndarray, n_episodes: int = 500, seed: int = EVALUATION_SEED
-) -> np.ndarray:
-    """Greedy returns of each stacked Q-table on ``n_episodes`` fresh episodes, shape
-    (R, n_episodes): all at once on tabq's vector env (which reproduces gymnasium's, see
-    the tests), every table on the same episodes, seeds ``seed .. seed + n_episodes - 1``."""
-    check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
-    q_tables = np.asarray(q_tables)
-    stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
-    vector_env = env.make_vector(1)
-    expected = (vector_env.single_observation_space.n, vector_env.single_action_space.n)
-    if stacked.ndim != 3 or stacked.shape[1:] != expected:
-        raise ValueError(
-            f"q_tables must have shape (n_runs, {expected[0]}, {expected[1]}) or "
-            f"({expected[0]}, {expected[1]}) for this env, got {q_tables.shape}"
-        )
-    returns = vector_greedy_returns(env.make_vector(len(stacked) * n_episodes), stacked, seed)
-    return returns if q_tables.ndim == 3 else returns[0]

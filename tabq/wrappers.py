@@ -1,8 +1,8 @@
 """Discretization as gymnasium wrappers: Box observations into bins, a list of actions.
 
 The binning is one vectorized function, :func:`bin_indices`, that works on one observation
-and on a whole batch alike; the single-env wrapper and the vector-env wrapper both call it,
-so the batched engine sees exactly the bins the tutorial's loop sees.
+and on a whole batch alike; the compiled engine reads its bounds and strides off the
+wrapper, so it sees exactly the bins the tutorial's loop sees.
 """
 
 from __future__ import annotations
@@ -19,12 +19,7 @@ __all__ = [
     "BoxBins",
     "DiscreteActions",
     "DiscretizeBox",
-    "SameStepObservationWrapper",
     "TimeBuckets",
-    "VectorAngleFeatures",
-    "VectorDiscreteActions",
-    "VectorDiscretizeBox",
-    "VectorTimeBuckets",
     "angle_features",
     "bin_indices",
     "gaussian_kernel_torques",
@@ -155,7 +150,7 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     What it adds to gymnasium's ``DiscretizeObservation`` (which bins the same way): bounds
     can be overridden per dimension (Pendulum's velocity, an infinite bound), NaN is an
     error instead of a silent bin, and the same binning applies to a batch at once
-    (:class:`VectorDiscretizeBox`).
+    (:func:`bin_indices`).
 
     >>> env = gym.make("Pendulum-v1")
     >>> env.observation_space
@@ -188,52 +183,6 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
 
     def observation(self, observation) -> int:
         return int(bin_indices(observation, self.box_bins))
-
-
-class SameStepObservationWrapper(gym.vector.VectorWrapper):
-    """A vector observation wrapper for same-step autoreset: ``observations`` transforms the
-    batch of observations and, where an episode ended, ``info["final_obs"]`` too.
-
-    (gymnasium's ``VectorObservationWrapper`` refuses same-step autoreset.)
-    """
-
-    def observations(self, observations: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-    def reset(self, *, seed=None, options=None):
-        obs, infos = self.env.reset(seed=seed, options=options)
-        return self.observations(obs), infos
-
-    def step(self, actions):
-        obs, rewards, terminations, truncations, infos = self.env.step(actions)
-        obs = self.observations(obs)
-        if "final_obs" in infos:
-            ended = infos["_final_obs"]
-            final_obs = self.observations(infos["final_obs"]) if ended.any() else obs
-            infos = {**infos, "final_obs": final_obs}
-        return obs, rewards, terminations, truncations, infos
-
-
-class VectorDiscretizeBox(SameStepObservationWrapper):
-    """:class:`DiscretizeBox` for a vector env: a whole batch binned in one call."""
-
-    def __init__(
-        self,
-        env: gym.vector.VectorEnv,
-        bins: int | Sequence[int],
-        low=None,
-        high=None,
-        extra_top_bin: bool = False,
-    ):
-        self.box_bins = _box_bins(env.single_observation_space, bins, low, high, extra_top_bin)
-        super().__init__(env)
-        self.single_observation_space = gym.spaces.Discrete(self.box_bins.n_states)
-        self.observation_space = gym.vector.utils.batch_space(
-            self.single_observation_space, env.num_envs
-        )
-
-    def observations(self, observations: np.ndarray) -> np.ndarray:
-        return bin_indices(observations, self.box_bins)
 
 
 def angle_features(obs: np.ndarray) -> np.ndarray:
@@ -283,19 +232,6 @@ class AngleFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return angle_features(observation)
 
 
-class VectorAngleFeatures(SameStepObservationWrapper):
-    """:class:`AngleFeatures` for a vector env."""
-
-    def __init__(self, env: gym.vector.VectorEnv):
-        space = _angle_space(env.single_observation_space)
-        super().__init__(env)
-        self.single_observation_space = space
-        self.observation_space = gym.vector.utils.batch_space(space, env.num_envs)
-
-    def observations(self, observations: np.ndarray) -> np.ndarray:
-        return angle_features(observations)
-
-
 def _action_table(space: gym.Space, actions) -> np.ndarray:
     if not isinstance(space, gym.spaces.Box):
         raise TypeError(f"a discrete action set needs a Box action space, got {space}")
@@ -333,19 +269,6 @@ class DiscreteActions(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
 
     def action(self, action) -> np.ndarray:
         return self.action_table[int(action)]
-
-
-class VectorDiscreteActions(gym.vector.VectorActionWrapper):
-    """:class:`DiscreteActions` for a vector env: a batch of indices to a batch of actions."""
-
-    def __init__(self, env: gym.vector.VectorEnv, actions):
-        self.action_table = _action_table(env.single_action_space, actions)
-        super().__init__(env)
-        self.single_action_space = gym.spaces.Discrete(len(self.action_table))
-        self.action_space = gym.vector.utils.batch_space(self.single_action_space, env.num_envs)
-
-    def actions(self, actions: np.ndarray) -> np.ndarray:
-        return self.action_table[np.asarray(actions)]
 
 
 def gaussian_kernel_torques(
@@ -429,38 +352,3 @@ class TimeBuckets(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     def observation(self, observation) -> int:
         bucket = time_bucket(self.elapsed_steps, self.max_episode_steps, self.n_buckets)
         return int(observation) * self.n_buckets + int(bucket)
-
-
-class VectorTimeBuckets(gym.vector.VectorWrapper):
-    """:class:`TimeBuckets` for a same-step-autoreset vector env: ``info["final_obs"]``
-    carries the time at which each episode ended, the new episodes start at bucket 0."""
-
-    def __init__(self, env: gym.vector.VectorEnv, n_buckets: int):
-        self.max_episode_steps = getattr(env.unwrapped, "max_episode_steps", None)
-        _check_buckets(n_buckets, self.max_episode_steps)
-        super().__init__(env)
-        self.n_buckets = int(n_buckets)
-        self.elapsed_steps = np.zeros(env.num_envs, dtype=np.int64)
-        self.single_observation_space = gym.spaces.Discrete(
-            env.single_observation_space.n * self.n_buckets
-        )
-        self.observation_space = gym.vector.utils.batch_space(
-            self.single_observation_space, env.num_envs
-        )
-
-    def _with_time(self, obs):
-        bucket = time_bucket(self.elapsed_steps, self.max_episode_steps, self.n_buckets)
-        return np.asarray(obs) * self.n_buckets + bucket
-
-    def reset(self, *, seed=None, options=None):
-        obs, infos = self.env.reset(seed=seed, options=options)
-        self.elapsed_steps[:] = 0
-        return self._with_time(obs), infos
-
-    def step(self, actions):
-        obs, rewards, terminations, truncations, infos = self.env.step(actions)
-        self.elapsed_steps += 1
-        if "final_obs" in infos:
-            infos = {**infos, "final_obs": self._with_time(infos["final_obs"])}
-        self.elapsed_steps[terminations | truncations] = 0
-        return self._with_time(obs), rewards, terminations, truncations, infos

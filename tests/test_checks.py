@@ -6,14 +6,14 @@ import pytest
 
 from tabq.checks import check_bool, check_int, check_real
 from tabq.config import QLearningConfig
+from tabq.engine import EpisodeTest
 from tabq.envs import EnvConfig
-from tabq.evaluation import BlogTest, VectorEpisodeTest, bootstrap_ci, greedy_returns
+from tabq.evaluation import BlogTest, bootstrap_ci, greedy_returns
 from tabq.learner import q_learning
 from tabq.planning import tabular_model, value_iteration
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import held_out_returns
 from tabq.recording import record_frames
-from tabq.vector_envs import TabularVectorEnv
 from tabq.wrappers import gaussian_kernel_torques
 
 
@@ -63,9 +63,9 @@ def frozen_lake():
             "n_episodes must be an integer, got float 2.0",
         ),
         (
-            lambda: VectorEpisodeTest(TabularVectorEnv(frozen_lake(), 4), n_runs=0),
+            lambda: EpisodeTest(EnvConfig("FrozenLake-v1"), n_episodes=0, seed=0),
             ValueError,
-            r"n_runs must be an integer in \[1, 4\], got 0",
+            r"n_episodes must be an integer in \[1, 1000000\], got 0",
         ),
         (
             lambda: held_out_returns(EnvConfig("FrozenLake-v1"), np.zeros((2, 64, 4))),

@@ -96,22 +96,15 @@ def test_a_corrupt_run_file_is_one_line(tmp_path):
     )
 
 
-def test_train_pendulum_on_the_batched_engine_end_to_end(tmp_path):
+def test_train_pendulum_on_the_compiled_engine_end_to_end(tmp_path):
     run_path = tmp_path / "pendulum.npz"
-    trained = tabq("train", "pendulum", "--steps", 102_400, "--out", run_path, "--episodes", 5)
+    trained = tabq("train", "pendulum", "--steps", 100_001, "--out", run_path, "--episodes", 5)
     assert trained.returncode == 0, trained.stderr
     assert "greedy return over 5 episodes" in trained.stdout
     assert "success rate" not in trained.stdout  # Pendulum has no notion of success
     run = load_run(run_path)
-    assert run.q_table.shape == (51 * 41, 9)
-    assert run.make_env().observation_space.n == 51 * 41
-
-
-def test_steps_that_do_not_fit_the_batched_engine_are_one_line():
-    assert_one_line_error(
-        tabq("train", "pendulum", "--steps", 1_000),
-        "n_steps (1000) must be a multiple of the envs per run (1024)",
-    )
+    assert run.q_table.shape == (71 * 61, 9)
+    assert run.make_env().observation_space.n == 71 * 61
 
 
 def run_main(capsys, *args):

@@ -6,16 +6,12 @@ from tabq.evaluation import (
     BlogTest,
     EpisodeTest,
     ExactTest,
-    VectorEpisodeTest,
     bootstrap_ci,
     greedy_returns,
     keep_best,
     success_rate,
-    vector_greedy_returns,
 )
 from tabq.planning import exact_greedy_return, tabular_model, value_iteration
-from tabq.presets import get_preset
-from tabq.vector_envs import TabularVectorEnv
 
 from .conftest import ForeverEnv
 
@@ -100,36 +96,6 @@ def test_keep_best_works_per_run_on_stacked_tables():
     )
     np.testing.assert_array_equal(scores, [0.5, 0.9, 0.5])
     np.testing.assert_array_equal(best_q_tables.sum(axis=(1, 2)), [0, 4, 0])
-
-
-def test_vector_greedy_returns_plays_one_episode_per_sub_env():
-    # non-slippery 4x4: the optimal table reaches the goal in 6 steps, every episode
-    env = gym.make("FrozenLake-v1", is_slippery=False)
-    q_table = value_iteration(tabular_model(env), 0.99)
-    stacked = np.stack([q_table, np.zeros_like(q_table)])
-    returns = vector_greedy_returns(TabularVectorEnv(env, 2 * 5), stacked)
-    assert returns.shape == (2, 5)
-    assert np.all(returns[0] == 1.0)
-    assert vector_greedy_returns(TabularVectorEnv(env, 5), q_table).shape == (5,)
-
-
-def test_vector_greedy_returns_on_pendulum_agree_with_gymnasium_in_distribution():
-    preset = get_preset("pendulum-blog")
-    q_table = np.random.default_rng(0).random((11**3, 11))
-    vector = vector_greedy_returns(preset.env.make_vector(400), q_table, seed=5)
-    scalar = greedy_returns(preset.env.make(), q_table, 400, seed=5)
-    standard_error = np.sqrt(vector.var() / 400 + scalar.var() / 400)
-    assert abs(vector.mean() - scalar.mean()) < 4 * standard_error
-
-
-def test_vector_episode_test_scores_each_run_on_new_episodes():
-    env = gym.make("FrozenLake-v1")
-    q_table = value_iteration(tabular_model(env), 0.99) + 1e-9 * np.arange(4)  # no ties
-    test = VectorEpisodeTest(TabularVectorEnv(env, 2 * 300), n_runs=2)
-    first, second = test(np.stack([q_table, q_table])), test(np.stack([q_table, q_table]))
-    assert first.shape == (2,) and first[0] == first[1]  # same episodes for both runs
-    assert first[0] != second[0]
-    assert abs(first[0] - 0.74) < 0.1
 
 
 def test_bootstrap_ci_of_identical_seeds_is_that_value():

@@ -33,4 +33,4 @@ def test_the_readme_results_section_is_generated_by_the_script():
     readme = (Path(__file__).parents[1] / "README.md").read_text()
     section = readme.split("<!-- results:begin -->")[1].split("<!-- results:end -->")[0]
     assert "Written by `python benchmarks/results_table.py`" in section
-    assert "| `pendulum` |" in section and "| pendulum | tabq batched" in section
+    assert "| `pendulum` |" in section and "| pendulum | tabq compiled" in section

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tabq.policy import ExponentialDecay, LinearDecay, epsilon_greedy_action, greedy_action
+from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 
 
 def test_greedy_action_picks_the_unique_maximum(rng):
@@ -48,31 +48,6 @@ def test_greedy_action_is_reproducible_from_the_seed():
         for _ in range(2)
     ]
     assert draws[0] == draws[1]
-
-
-def test_epsilon_one_is_uniformly_random_and_epsilon_zero_is_greedy(rng):
-    q_values = np.tile([0.0, 0.0, 9.0], (3_000, 1))
-    greedy = epsilon_greedy_action(q_values, 0.0, rng.random((3_000, 5)))
-    random = epsilon_greedy_action(q_values, 1.0, rng.random((3_000, 5)))
-    assert set(greedy.tolist()) == {2}
-    assert np.all(np.abs(np.bincount(random, minlength=3) - 1_000) < 5 * np.sqrt(3_000 * 2 / 9))
-
-
-def test_epsilon_greedy_uses_its_uniforms_as_documented():
-    q_values = np.array([[0.0, 5.0, 5.0], [0.0, 5.0, 5.0], [0.0, 5.0, 5.0]])
-    uniforms = np.array(
-        [
-            [0.29, 0.10, 0.0, 0.0, 0.0],  # 0.29 < 0.3: explore, floor(0.10 * 3) = action 0
-            [0.31, 0.10, 0.0, 0.2, 0.7],  # exploit: tie between 1 and 2, key 0.7 > 0.2 picks 2
-            [0.31, 0.99, 0.0, 0.9, 0.1],  # exploit: the tie key now favours action 1
-        ]
-    )
-    assert epsilon_greedy_action(q_values, 0.3, uniforms).tolist() == [0, 2, 1]
-
-
-def test_epsilon_greedy_refuses_uniforms_of_the_wrong_shape():
-    with pytest.raises(ValueError, match=r"uniforms must have shape \(6,\), got \(4,\)"):
-        epsilon_greedy_action(np.zeros(4), 0.1, np.zeros(4))
 
 
 def test_exponential_decay_follows_its_formula():

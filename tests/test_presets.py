@@ -82,18 +82,9 @@ def test_pendulum_blog_is_the_blogs_configuration_as_published():
 def test_the_tuned_pendulum_observes_angle_and_velocity_in_discrete_bins():
     preset = get_preset("pendulum")
     env = preset.env.make()
-    assert preset.engine == "batched"
+    assert preset.engine == "compiled"
     assert env.observation_space == gym.spaces.Discrete(int(np.prod(preset.env.bins)))
     assert env.action_space == gym.spaces.Discrete(len(preset.env.actions))
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     assert preset.learning.truncation_is_terminal is False
-
-
-@pytest.mark.parametrize("name", list(PRESETS))
-def test_the_vector_env_of_every_preset_has_the_same_spaces(name):
-    env_config = get_preset(name).env
-    vector_env = env_config.make_vector(3)
-    env = env_config.make()
-    assert vector_env.single_observation_space == env.observation_space
-    assert vector_env.single_action_space == env.action_space

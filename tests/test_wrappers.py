@@ -6,17 +6,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
 from tabq.wrappers import (
     AngleFeatures,
     BoxBins,
     DiscreteActions,
     DiscretizeBox,
     TimeBuckets,
-    VectorAngleFeatures,
-    VectorDiscreteActions,
-    VectorDiscretizeBox,
-    VectorTimeBuckets,
     angle_features,
     bin_indices,
     gaussian_kernel_torques,
@@ -164,21 +159,6 @@ def test_wrapped_pendulum_passes_gymnasiums_env_checker():
     assert isinstance(obs, int) and 0 <= obs < 1_000
 
 
-def test_vector_wrappers_bin_observations_and_final_observations():
-    envs = VectorDiscreteActions(
-        VectorDiscretizeBox(PendulumVectorEnv(4), bins=10), gaussian_kernel_torques(11)
-    )
-    assert envs.single_observation_space == gym.spaces.Discrete(1_000)
-    assert envs.single_action_space == gym.spaces.Discrete(11)
-    obs, _ = envs.reset(seed=0)
-    raw = envs.env.env
-    np.testing.assert_array_equal(obs, bin_indices(raw._observations(), envs.env.box_bins))
-    for _ in range(200):
-        obs, _, _, truncated, infos = envs.step(np.full(4, 10))
-    assert truncated.all() and infos["final_obs"].dtype == np.int64
-    assert np.all((0 <= infos["final_obs"]) & (infos["final_obs"] < 1_000))
-
-
 def test_extra_top_bin_reproduces_the_blogs_off_by_one():
     # the blog's int((x - low) / (high - low) * 10) sends x = high to index 10: 11 bins
     bins = BoxBins(low=[-8.0], high=[8.0], bins=10, extra_top_bin=True)
@@ -221,28 +201,6 @@ def test_every_wrapped_pendulum_passes_the_env_checker(wrap):
     assert env.observation_space.contains(obs)
 
 
-def test_vector_angle_features_transform_the_final_observations_too():
-    raw = PendulumVectorEnv(2)
-    envs = VectorDiscretizeBox(VectorAngleFeatures(raw), bins=(51, 41))
-    envs.reset(seed=0)
-    for _ in range(199):
-        envs.step(np.zeros((2, 1), np.float32))
-    last_states = raw.states.copy()
-    obs, _, _, truncated, infos = envs.step(np.zeros((2, 1), np.float32))
-    assert truncated.all()
-    # the final observation is the state the 200th step reached, binned as (angle, velocity)
-    raw_final = PendulumVectorEnv(2)
-    raw_final.reset(seed=1)
-    raw_final.states[:] = last_states
-    expected, *_ = raw_final.step(np.zeros((2, 1), np.float32))
-    np.testing.assert_array_equal(
-        infos["final_obs"], bin_indices(angle_features(expected), envs.box_bins)
-    )
-    np.testing.assert_array_equal(
-        obs, bin_indices(angle_features(raw._observations()), envs.box_bins)
-    )
-
-
 def test_time_buckets_encode_the_elapsed_time():
     env = TimeBuckets(gym.make("FrozenLake-v1", is_slippery=False), n_buckets=4)  # 100 steps
     assert env.observation_space == gym.spaces.Discrete(64)
@@ -251,22 +209,6 @@ def test_time_buckets_encode_the_elapsed_time():
     for step in range(1, 100):
         obs, *_ = env.step(0)  # LEFT: stays on tile 0
         assert obs == time_bucket(step, 100, 4) == min(3, step * 4 // 100)
-
-
-def test_vector_time_buckets_match_the_single_env_wrapper():
-    env = gym.make("FrozenLake-v1", is_slippery=False)
-    vector = VectorTimeBuckets(TabularVectorEnv(env, 1), n_buckets=10)
-    single = TimeBuckets(gym.make("FrozenLake-v1", is_slippery=False), n_buckets=10)
-    obs, _ = vector.reset(seed=0)
-    assert obs[0] == single.reset(seed=0)[0]
-    actions = [2, 2, 1, 1, 1, 2] + [0] * 120  # to the goal in 6 steps, then LEFT until truncation
-    for action in actions:
-        obs, _, terminated, truncated, infos = vector.step(np.array([action]))
-        single_obs, _, single_terminated, single_truncated, _ = single.step(action)
-        if terminated[0] or truncated[0]:
-            assert infos["final_obs"][0] == single_obs
-            single_obs, _ = single.reset()
-        assert obs[0] == single_obs
 
 
 def test_time_buckets_need_a_time_limit_and_discrete_states():

@@ -1,0 +1,352 @@
+"""The fast engine: notebook 01's loop, compiled, for many envs and many runs at once.
+
+:func:`train_runs` trains one Q-table per seed by exact Q-learning (see :mod:`tabq.kernels`
+for the loop and its random streams), in chunks of compiled steps; between chunks it runs
+the periodic greedy test, keeps each run's best table, and draws the progress bar.
+:func:`held_out_returns` plays greedy episodes of many tables on many fresh episodes, compiled
+too. With one env per run both reproduce gymnasium's own env bit for bit (see the tests).
+
+>>> from tabq.config import QLearningConfig
+>>> from tabq.envs import EnvConfig
+>>> result = train_runs(EnvConfig("FrozenLake-v1"), QLearningConfig(n_steps=2_000),
+...                     seeds=[0, 1], progress=False)
+>>> result.q_tables.shape
+(2, 16, 4)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from tabq import kernels
+from tabq.checks import check_discrete_env, check_int, check_q_table
+from tabq.config import QLearningConfig
+from tabq.envs import EnvConfig
+from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
+from tabq.learner import TrainResult
+from tabq.pcg64 import generator_states
+from tabq.planning import transition_arrays
+from tabq.policy import ExponentialDecay
+from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
+
+__all__ = ["EpisodeTest", "RunsResult", "env_model", "held_out_returns", "train_runs"]
+
+CHUNK_ENTRIES = 1 << 21
+"""About how many steps one compiled chunk takes over all runs (the episode buffers hold
+that many entries)."""
+
+
+def env_model(env_config: EnvConfig) -> kernels.EnvModel:
+    """The arrays the compiled loop steps, read off the gymnasium env ``env_config`` builds
+    (its transition table, its constants, its wrappers), so that both agree by construction.
+
+    Raises:
+        ValueError: for a Taxi with a fickle passenger (its extra random draws are not
+            compiled).
+    """
+    env = env_config.make()
+    check_discrete_env(env)
+    limit = time_limit(env)
+    none_3d, none_1d = np.zeros((1, 1, 1)), np.zeros(1)
+    tabular = {
+        "cumulative": none_3d,
+        "n_outcomes": np.zeros((1, 1), dtype=np.int64),
+        "next_states": none_3d.astype(np.int64),
+        "rewards": none_3d,
+        "terminated": none_3d.astype(bool),
+        "initial_cumulative": none_1d,
+    }
+    pendulum = {
+        "gravity_term": 0.0,
+        "torque_term": np.float32(0.0),
+        "angle_features": False,
+        "bins_low": none_1d,
+        "bins_high": none_1d,
+        "bins_scale": none_1d,
+        "bins_last": none_1d.astype(np.int64),
+        "bins_strides": none_1d.astype(np.int64),
+        "torques": none_1d.astype(np.float32),
+    }
+    is_pendulum = env_config.id == "Pendulum-v1"
+    if is_pendulum:
+        bins = _wrapper(env, DiscretizeBox).box_bins
+        unwrapped = env.unwrapped
+        pendulum = {
+            "gravity_term": float(3 * unwrapped.g / (2 * unwrapped.l)),
+            "torque_term": np.float32(3.0 / (unwrapped.m * unwrapped.l**2)),
+            "angle_features": env_config.angle_features,
+            "bins_low": bins.low,
+            "bins_high": bins.high,
+            "bins_scale": bins._scale,
+            "bins_last": bins._last.astype(np.int64),
+            "bins_strides": bins._strides,
+            "torques": _wrapper(env, DiscreteActions).action_table[:, 0].astype(np.float32),
+        }
+    else:
+        if env_config.kwargs.get("fickle_passenger"):
+            raise ValueError("the compiled engine does not step Taxi's fickle passenger")
+        arrays = transition_arrays(env)
+        tabular = {
+            "cumulative": np.cumsum(arrays.probabilities, axis=-1),
+            "n_outcomes": arrays.n_outcomes,
+            "next_states": arrays.next_states,
+            "rewards": arrays.rewards,
+            "terminated": arrays.terminated,
+            "initial_cumulative": np.cumsum(env.unwrapped.initial_state_distrib),
+        }
+    return kernels.EnvModel(
+        two=2.0,
+        is_pendulum=is_pendulum,
+        n_actions=int(env.action_space.n),
+        max_episode_steps=int(limit),
+        time_buckets=int(env_config.time_buckets or 0),
+        **tabular,
+        **pendulum,
+    )
+
+
+def _wrapper(env, wrapper_class):
+    while not isinstance(env, wrapper_class):
+        env = env.env
+    return env
+
+
+def _epsilon_arguments(schedule) -> tuple:
+    """The schedule as the compiled ``_epsilon`` takes it, with the first step from which
+    it returns its floor (found with the schedule's own arithmetic)."""
+    if isinstance(schedule, ExponentialDecay):
+        kind, parameter = 0, schedule.factor
+    else:
+        kind, parameter = 1, float(schedule.n_steps)
+    if schedule.floor >= schedule.start:
+        floor_step = 0
+    elif kind == 1:
+        floor_step = schedule.n_steps
+    elif schedule.factor == 1.0 or schedule.floor == 0.0:
+        floor_step = np.iinfo(np.int64).max
+    else:
+        # the formula's estimate, then a step either way until the schedule itself agrees
+        floor_step = math.ceil(
+            math.log(schedule.floor / schedule.start) / math.log(schedule.factor)
+        )
+        while floor_step > 0 and schedule(floor_step - 1) <= schedule.floor:
+            floor_step -= 1
+        while schedule(floor_step) > schedule.floor:
+            floor_step += 1
+    return kind, schedule.start, parameter, schedule.floor, floor_step
+
+
+def env_generators(seed: int, n_envs: int) -> list[np.random.Generator]:
+    """A run's env generators: env 0 seeded with the run's seed (as ``env.reset(seed=seed)``
+    seeds gymnasium's), env ``j >= 1`` with child ``j - 1`` of ``SeedSequence(seed)``."""
+    children = np.random.SeedSequence(seed).spawn(n_envs - 1)
+    return [np.random.default_rng(seed), *(np.random.default_rng(c) for c in children)]
+
+
+@dataclass
+class RunsResult:
+    """What R runs produced; index ``[r]`` is run r."""
+
+    q_tables: np.ndarray
+    """the final Q-tables, shape (R, n_states, n_actions)."""
+    best_q_tables: np.ndarray
+    """per run, the Q-table that scored best in the periodic tests (the final if none ran)."""
+    best_scores: np.ndarray
+    """their test scores, shape (R,) (NaN if no test ran)."""
+    episode_returns: list[np.ndarray]
+    """per run, the undiscounted return of each finished training episode, by end step."""
+    episode_lengths: list[np.ndarray]
+    """per run, the length of each finished training episode."""
+    episode_end_steps: list[np.ndarray]
+    """per run, the run's environment step at which each episode ended."""
+    test_steps: np.ndarray
+    """the run's environment steps at which the callback ran, shape (T,)."""
+    test_scores: np.ndarray
+    """the scores it returned, shape (T, R)."""
+
+    def run(self, index: int) -> TrainResult:
+        """Run ``index`` alone, as the scalar loop's :class:`~tabq.learner.TrainResult`."""
+        return TrainResult(
+            q_table=self.q_tables[index],
+            best_q_table=self.best_q_tables[index],
+            best_score=float(self.best_scores[index]),
+            episode_returns=self.episode_returns[index],
+            episode_lengths=self.episode_lengths[index],
+            test_steps=self.test_steps,
+            test_scores=self.test_scores[:, index],
+        )
+
+
+def train_runs(
+    env_config: EnvConfig,
+    config: QLearningConfig,
+    *,
+    seeds: Sequence[int],
+    n_envs: int = 1,
+    callback: Callable[[np.ndarray], np.ndarray] | None = None,
+    progress: bool = True,
+) -> RunsResult:
+    """Train one Q-table per seed on the env ``env_config`` builds, compiled.
+
+    Args:
+        env_config: the env and its wrappers.
+        config: the hyperparameters; ``n_steps`` counts the environment steps of one run.
+        seeds: one seed per run; the same seed gives the same table, bit for bit, and with
+            ``n_envs=1`` the table :func:`tabq.q_learning` gives on gymnasium's env.
+        n_envs: envs per run, stepped in turn (step t by env t mod n_envs).
+        callback: called as ``callback(q_tables)`` every ``config.callback_freq`` steps; it
+            returns one score per run, and each run keeps its best-scoring table.
+        progress: show a tqdm bar (environment steps of one run).
+    """
+    if not isinstance(config, QLearningConfig):
+        raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
+    seeds = [check_int("seed", seed, 0) for seed in seeds]
+    if not seeds:
+        raise ValueError("train_runs needs at least one seed, got none")
+    n_envs = check_int("n_envs", n_envs, 1, 100_000)
+    model = env_model(env_config)
+    n_states, n_actions = check_discrete_env(env_config.make())
+    n_runs, n_steps = len(seeds), config.n_steps
+
+    q_tables = np.zeros((n_runs, n_states, n_actions))
+    best_q_tables, best_scores = q_tables.copy(), np.full(n_runs, -np.inf)
+    run_rngs = generator_states([np.random.default_rng(seed) for seed in seeds])
+    env_rngs = generator_states([g for seed in seeds for g in env_generators(seed, n_envs)])
+    obs = np.zeros(n_runs * n_envs, dtype=np.int64)
+    state_index = np.zeros(n_runs * n_envs, dtype=np.int64)
+    state_real = np.zeros((n_runs * n_envs, 2))
+    elapsed = np.zeros(n_runs * n_envs, dtype=np.int64)
+    episode_return = np.zeros(n_runs * n_envs)
+    episode_length = np.zeros(n_runs * n_envs, dtype=np.int64)
+    kernels.reset_envs(model, env_rngs, state_index, state_real, obs)
+
+    epsilon = _epsilon_arguments(config.epsilon)
+    chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
+    ended_returns = np.zeros((n_runs, chunk))
+    ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)
+    ended_steps = np.zeros((n_runs, chunk), dtype=np.int64)
+    n_ended = np.zeros(n_runs, dtype=np.int64)
+    episodes = [[] for _ in range(n_runs)]
+    test_steps, test_scores = [], []
+
+    step = 0
+    with tqdm(total=n_steps, disable=not progress, desc="Q-learning", unit="step") as bar:
+        while step < n_steps:
+            next_test = (step // config.callback_freq + 1) * config.callback_freq
+            length = min(chunk, n_steps - step, next_test - step)
+            kernels.train_steps(
+                model, q_tables, obs, state_index, state_real, elapsed, episode_return,
+                episode_length, run_rngs, env_rngs, step, length, config.alpha, config.gamma,
+                *epsilon, config.random_ties, config.truncation_is_terminal, ended_returns,
+                ended_lengths, ended_steps, n_ended,
+            )  # fmt: skip
+            for run in range(n_runs):
+                count = n_ended[run]
+                episodes[run].append(
+                    (
+                        ended_returns[run, :count].copy(),
+                        ended_lengths[run, :count].copy(),
+                        ended_steps[run, :count].copy(),
+                    )
+                )
+            n_ended[:] = 0
+            step += length
+            if callback is not None and step % config.callback_freq == 0:
+                scores = np.asarray(callback(q_tables), dtype=float)
+                if scores.shape != (n_runs,):
+                    raise ValueError(f"callback must return {n_runs} scores, got {scores.shape}")
+                test_steps.append(step)
+                test_scores.append(scores)
+                best_scores = keep_best(best_q_tables, best_scores, q_tables, scores)
+            bar.update(length)
+            if progress:
+                bar.set_postfix(
+                    epsilon=kernels._epsilon(step, *epsilon),
+                    best_test=np.max(best_scores) if test_scores else np.nan,
+                    refresh=False,
+                )
+
+    def joined(field: int, dtype) -> list[np.ndarray]:
+        return [
+            np.concatenate([chunk[field] for chunk in run_chunks]).astype(dtype)
+            for run_chunks in episodes
+        ]
+
+    return RunsResult(
+        q_tables=q_tables,
+        best_q_tables=best_q_tables if test_scores else q_tables.copy(),
+        best_scores=best_scores if test_scores else np.full(n_runs, np.nan),
+        episode_returns=joined(0, float),
+        episode_lengths=joined(1, np.int64),
+        episode_end_steps=joined(2, np.int64),
+        test_steps=np.array(test_steps, dtype=np.int64),
+        test_scores=np.array(test_scores, dtype=float).reshape(len(test_steps), n_runs),
+    )
+
+
+def held_out_returns(
+    env_config: EnvConfig,
+    q_tables: np.ndarray,
+    n_episodes: int = 500,
+    seed: int = EVALUATION_SEED,
+) -> np.ndarray:
+    """Greedy returns of each Q-table on ``n_episodes`` fresh episodes, compiled.
+
+    Episode ``j`` of every table is the episode ``tabq.greedy_returns(env, q_table, 1,
+    seed + j)`` plays on gymnasium's own env (the env and the tie-breaking generator both
+    seeded ``seed + j``), so all tables are measured on the same episodes.
+
+    Args:
+        env_config: the env and its wrappers.
+        q_tables: shape (R, n_states, n_actions), or (n_states, n_actions) for one table.
+
+    Returns:
+        Shape (R, n_episodes), or (n_episodes,) for one table.
+    """
+    n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
+    seed = check_int("seed", seed, 0)
+    q_tables = np.asarray(q_tables)
+    stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
+    shape = check_discrete_env(env_config.make())
+    if not (stacked.ndim == 3 and stacked.shape[1:] == shape):
+        raise ValueError(
+            f"q_tables must have shape (n_runs, {shape[0]}, {shape[1]}) or "
+            f"({shape[0]}, {shape[1]}) for this env, got {q_tables.shape}"
+        )
+    check_q_table(stacked, shape, stacked=True)
+    model = env_model(env_config)
+    episode_states = generator_states([np.random.default_rng(seed + j) for j in range(n_episodes)])
+    n_runs = len(stacked)
+    env_rngs = np.tile(episode_states, (n_runs, 1, 1))
+    tie_rngs = env_rngs.copy()
+    returns = np.zeros((n_runs, n_episodes))
+    kernels.greedy_episodes(
+        model, np.ascontiguousarray(stacked, dtype=np.float64), env_rngs, tie_rngs, returns
+    )
+    return returns if q_tables.ndim == 3 else returns[0]
+
+
+class EpisodeTest:
+    """The periodic test of :func:`train_runs`: each run's mean greedy return over
+    ``n_episodes`` fresh episodes (see :func:`held_out_returns`), new ones every call.
+
+    Args:
+        env_config: the env and its wrappers.
+        n_episodes: episodes per test.
+        seed: the first test's first episode seed.
+    """
+
+    def __init__(self, env_config: EnvConfig, n_episodes: int, seed: int):
+        self.env_config = env_config
+        self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
+        self._next_seed = check_int("seed", seed, 0)
+
+    def __call__(self, q_tables: np.ndarray) -> np.ndarray:
+        returns = held_out_returns(self.env_config, q_tables, self.n_episodes, self._next_seed)
+        self._next_seed += self.n_episodes
+        return returns.mean(axis=-1)

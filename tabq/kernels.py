@@ -1,0 +1,316 @@
+"""The compiled kernels of the engine (:mod:`tabq.engine`): the tutorial's Q-learning loop,
+compiled with numba, over env dynamics held as arrays.
+
+:func:`tabq.q_learning` steps a gymnasium env from Python. Here the same loop runs as
+machine code: a toy-text env is its transition table ``P`` as arrays, Pendulum-v1 is its
+equations, and the run's wrappers (angle features, bins, the torque set, time buckets) are
+compiled functions. It is exact Q-learning, every env step followed by its own update::
+
+    a      = random action with probability epsilon(t), else argmax_a Q(s, a) (random ties)
+    s', r  = step(s, a)
+    target = r                              if terminated (or truncated, with the blog's option)
+             r + gamma * max_a' Q(s', a')   otherwise
+    Q(s, a) <- Q(s, a) + alpha * (target - Q(s, a))
+
+**The same random numbers.** A run's exploration and ties come from
+``np.random.default_rng(seed)``, ``n_actions + 2`` uniforms a step as in the scalar loop; an
+env's transitions and resets from its own generator, seeded as ``env.reset(seed=...)`` seeds
+gymnasium's. Both are numpy's PCG64, stepped in compiled code (:mod:`tabq.pcg64`). So one
+env per run reproduces ``tabq.q_learning`` on gymnasium's own env, bit for bit.
+
+**Envs and runs.** With ``E`` envs per run, step ``t`` of a run is taken by its env ``t mod
+E`` and updates the table at once: exact Q-learning on the merged stream of experience. Env 0
+is seeded with the run's seed, env ``j >= 1`` with the ``j``-th child of
+``SeedSequence(seed)``. ``R`` runs (seeds) train in parallel on the cores (numba's
+``prange``); each run's table depends on its own seed alone.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numba
+import numpy as np
+
+from tabq.pcg64 import next_uniform
+
+__all__ = ["EnvModel", "greedy_episodes", "train_steps"]
+
+EnvModel = namedtuple(
+    "EnvModel",
+    [
+        "is_pendulum",  # bool: Pendulum-v1 from its equations, else a toy-text table
+        "n_actions",  # int
+        "max_episode_steps",  # int: the time limit
+        "time_buckets",  # int: 0 for none, else obs * time_buckets + bucket
+        # toy-text: outcome k of (s, a), its cumulative probability; the first state's
+        "cumulative",  # (S, A, K) float64
+        "n_outcomes",  # (S, A) int64
+        "next_states",  # (S, A, K) int64
+        "rewards",  # (S, A, K) float64
+        "terminated",  # (S, A, K) bool
+        "initial_cumulative",  # (S,) float64
+        # Pendulum: gymnasium's constants, the wrappers
+        "gravity_term",  # float64: 3 g / (2 l)
+        "torque_term",  # float32: 3 / (m l^2)
+        "angle_features",  # bool
+        "bins_low",  # (D,) float64
+        "bins_high",  # (D,) float64
+        "bins_scale",  # (D,) float64
+        "bins_last",  # (D,) int64
+        "bins_strides",  # (D,) int64
+        "torques",  # (A,) float32
+        "two",  # float64 2.0, held as data (see _step)
+    ],
+)
+"""Everything the compiled loop needs to step one kind of env (see :mod:`tabq.envs`)."""
+
+_DT = 0.05
+_MAX_SPEED = 8.0
+_MAX_TORQUE = np.float32(2.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _greedy(q_row, keys, first_key, random_ties):
+    """argmax of ``q_row``; among ties the action with the largest key ``keys[first_key +
+    a]`` (np.lexsort's choice, as :func:`tabq.greedy_action`), or the first tied action
+    without random ties (np.argmax's)."""
+    best = 0
+    for action in range(1, q_row.size):
+        if q_row[action] > q_row[best]:
+            best = action
+        elif (
+            random_ties
+            and q_row[action] == q_row[best]
+            and keys[first_key + action] >= keys[first_key + best]
+        ):
+            best = action
+    return best
+
+
+@numba.njit(cache=True, inline="always")
+def _max(q_row):
+    best = q_row[0]
+    for value in q_row[1:]:
+        best = max(best, value)
+    return best
+
+
+@numba.njit(cache=True, inline="always")
+def _categorical(cumulative, n_outcomes, u):
+    """gymnasium's ``categorical_sample``: the first outcome whose cumulative probability
+    exceeds ``u`` (0 if none does)."""
+    for k in range(n_outcomes):
+        if cumulative[k] > u:
+            return k
+    return 0
+
+
+@numba.njit(cache=True, inline="always")
+def _pendulum_obs(model, theta, theta_dot):
+    """Pendulum's float32 observation, through the wrappers, as a flat bin index."""
+    cos = np.float32(np.cos(theta))
+    sin = np.float32(np.sin(theta))
+    velocity = np.float32(theta_dot)
+    if model.angle_features:
+        features = (np.float32(np.arctan2(sin, cos)), velocity, velocity)
+    else:
+        features = (cos, sin, velocity)
+    index = 0
+    for d in range(model.bins_low.size):
+        x = min(max(np.float64(features[d]), model.bins_low[d]), model.bins_high[d])
+        bin_index = min(np.floor((x - model.bins_low[d]) * model.bins_scale[d]), model.bins_last[d])
+        index += np.int64(bin_index) * model.bins_strides[d]
+    return index
+
+
+@numba.njit(cache=True, inline="always")
+def _with_time(model, obs, elapsed):
+    if model.time_buckets == 0:
+        return obs
+    bucket = min(model.time_buckets - 1, elapsed * model.time_buckets // model.max_episode_steps)
+    return obs * model.time_buckets + bucket
+
+
+@numba.njit(cache=True, inline="always")
+def _reset(model, env_rng, state_index, state_real):
+    """Start a new episode; returns its first (raw) observation."""
+    if model.is_pendulum:
+        state_real[0] = -np.pi + 2.0 * np.pi * next_uniform(env_rng)
+        state_real[1] = -1.0 + 2.0 * next_uniform(env_rng)
+        return _pendulum_obs(model, state_real[0], state_real[1])
+    u = next_uniform(env_rng)
+    state_index[0] = _categorical(model.initial_cumulative, model.initial_cumulative.size, u)
+    return state_index[0]
+
+
+@numba.njit(cache=True, inline="always")
+def _step(model, env_rng, state_index, state_real, action):
+    """One env step in place; returns (raw next observation, reward, terminated)."""
+    if model.is_pendulum:
+        theta, theta_dot = state_real[0], state_real[1]
+        u = min(max(model.torques[action], -_MAX_TORQUE), _MAX_TORQUE)
+        normalized = ((theta + np.pi) % (2 * np.pi)) - np.pi
+        # numpy squares by calling libm's pow, which is not always x * x; a constant 2 would
+        # let the compiler turn pow into x * x, the exponent held as data keeps the call.
+        # gymnasium's float32 terms stay float32 (numpy's promotion rules).
+        two, two_f32 = model.two, np.float32(model.two)
+        costs = normalized**two + 0.1 * theta_dot**two + np.float64(np.float32(0.001) * u**two_f32)
+        acceleration = model.gravity_term * np.sin(theta) + np.float64(model.torque_term * u)
+        new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
+        state_real[0] = theta + new_theta_dot * _DT
+        state_real[1] = new_theta_dot
+        return _pendulum_obs(model, state_real[0], state_real[1]), -costs, False
+    s = state_index[0]
+    k = _categorical(
+        model.cumulative[s, action], model.n_outcomes[s, action], next_uniform(env_rng)
+    )
+    state_index[0] = model.next_states[s, action, k]
+    return state_index[0], model.rewards[s, action, k], model.terminated[s, action, k]
+
+
+@numba.njit(cache=True, inline="always")
+def _epsilon(step, kind, start, parameter, floor, floor_step):
+    """The schedules of :mod:`tabq.policy`: kind 0 ExponentialDecay (parameter: factor),
+    kind 1 LinearDecay (parameter: n_steps), in the same floating-point operations; from
+    ``floor_step`` on (where the schedule has reached its floor) just the floor."""
+    if step >= floor_step:
+        return floor
+    if kind == 0:
+        return max(floor, start * parameter ** np.float64(step))
+    return max(floor, start - (start - floor) * np.float64(step) / parameter)
+
+
+@numba.njit(cache=True, parallel=True)
+def train_steps(
+    model,
+    q_tables,
+    obs,
+    state_index,
+    state_real,
+    elapsed,
+    episode_return,
+    episode_length,
+    run_rngs,
+    env_rngs,
+    first_step,
+    n_steps,
+    alpha,
+    gamma,
+    epsilon_kind,
+    epsilon_start,
+    epsilon_parameter,
+    epsilon_floor,
+    epsilon_floor_step,
+    random_ties,
+    truncation_is_terminal,
+    ended_returns,
+    ended_lengths,
+    ended_steps,
+    n_ended,
+):
+    """Steps ``first_step .. first_step + n_steps - 1`` of every run, in place.
+
+    Arrays are per run ``r`` (``q_tables[r]``, ``run_rngs[r]``) or per env ``i = r * E + j``
+    (``obs``, the env state, ``elapsed``, the running episode's return and length,
+    ``env_rngs``). Each finished episode of run ``r`` is appended to ``ended_*[r]`` at
+    ``n_ended[r]``.
+    """
+    n_runs, _, n_actions = q_tables.shape
+    envs_per_run = obs.size // n_runs
+    for run in numba.prange(n_runs):
+        # each run works on its own copies, so that two cores never share a cache line
+        first_env, last_env = run * envs_per_run, (run + 1) * envs_per_run
+        q_table = q_tables[run]
+        run_rng = run_rngs[run].copy()
+        my_rngs = env_rngs[first_env:last_env].copy()
+        my_obs = obs[first_env:last_env].copy()
+        my_index = state_index[first_env:last_env].copy()
+        my_real = state_real[first_env:last_env].copy()
+        my_elapsed = elapsed[first_env:last_env].copy()
+        my_return = episode_return[first_env:last_env].copy()
+        my_length = episode_length[first_env:last_env].copy()
+        count = n_ended[run]
+        uniforms = np.empty(n_actions + 2)
+        for step in range(first_step, first_step + n_steps):
+            env = step % envs_per_run
+            epsilon = _epsilon(
+                step, epsilon_kind, epsilon_start, epsilon_parameter, epsilon_floor,
+                epsilon_floor_step,
+            )  # fmt: skip
+            for k in range(n_actions + 2):
+                uniforms[k] = next_uniform(run_rng)
+            s = my_obs[env]
+            if uniforms[0] < epsilon:
+                action = int(uniforms[1] * n_actions)
+            else:
+                action = _greedy(q_table[s], uniforms, 2, random_ties)
+
+            raw_next, reward, terminated = _step(
+                model, my_rngs[env], my_index[env : env + 1], my_real[env], action
+            )
+            my_elapsed[env] += 1
+            truncated = my_elapsed[env] >= model.max_episode_steps
+            next_obs = _with_time(model, raw_next, my_elapsed[env])
+
+            ends_bootstrap = terminated or (truncated and truncation_is_terminal)
+            target = reward + gamma * _max(q_table[next_obs]) * (1.0 - ends_bootstrap)
+            q_table[s, action] = q_table[s, action] + alpha * (target - q_table[s, action])
+
+            my_return[env] += reward
+            my_length[env] += 1
+            if terminated or truncated:
+                ended_returns[run, count] = my_return[env]
+                ended_lengths[run, count] = my_length[env]
+                ended_steps[run, count] = step + 1
+                count += 1
+                my_return[env], my_length[env], my_elapsed[env] = 0.0, 0, 0
+                first = _reset(model, my_rngs[env], my_index[env : env + 1], my_real[env])
+                my_obs[env] = _with_time(model, first, 0)
+            else:
+                my_obs[env] = next_obs
+        run_rngs[run] = run_rng
+        env_rngs[first_env:last_env] = my_rngs
+        obs[first_env:last_env] = my_obs
+        state_index[first_env:last_env] = my_index
+        state_real[first_env:last_env] = my_real
+        elapsed[first_env:last_env] = my_elapsed
+        episode_return[first_env:last_env] = my_return
+        episode_length[first_env:last_env] = my_length
+        n_ended[run] = count
+
+
+@numba.njit(cache=True, parallel=True)
+def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
+    """One greedy episode per (table, episode) pair, in parallel: ``returns[r, j]`` is the
+    undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
+    (transitions and resets) and ``tie_rngs[r, j]`` (random ties)."""
+    n_runs, n_episodes = returns.shape
+    n_actions = q_tables.shape[2]
+    for pair in numba.prange(n_runs * n_episodes):
+        run, episode = pair // n_episodes, pair % n_episodes
+        env_rng, tie_rng = env_rngs[run, episode], tie_rngs[run, episode]
+        state_index = np.zeros(1, dtype=np.int64)
+        state_real = np.zeros(2)
+        keys = np.empty(n_actions)
+        obs = _with_time(model, _reset(model, env_rng, state_index, state_real), 0)
+        total, elapsed = 0.0, 0
+        while True:
+            for k in range(n_actions):
+                keys[k] = next_uniform(tie_rng)
+            action = _greedy(q_tables[run, obs], keys, 0, True)
+            raw_next, reward, terminated = _step(model, env_rng, state_index, state_real, action)
+            elapsed += 1
+            total += reward
+            if terminated or elapsed >= model.max_episode_steps:
+                break
+            obs = _with_time(model, raw_next, elapsed)
+        returns[run, episode] = total
+
+
+@numba.njit(cache=True)
+def reset_envs(model, env_rngs, state_index, state_real, obs):
+    """Start every env's first episode (as ``env.reset(seed=...)`` does), in place."""
+    for env in range(obs.size):
+        first = _reset(model, env_rngs[env], state_index[env : env + 1], state_real[env])
+        obs[env] = _with_time(model, first, 0)

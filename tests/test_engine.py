@@ -1,0 +1,146 @@
+"""The compiled engine is the tutorial's loop: bit for bit on gymnasium's own envs."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from tabq.config import QLearningConfig
+from tabq.engine import EpisodeTest, held_out_returns, train_runs
+from tabq.envs import EnvConfig
+from tabq.evaluation import greedy_returns
+from tabq.learner import q_learning
+from tabq.pcg64 import generator_states, store_generator_states
+from tabq.planning import exact_greedy_return, tabular_model
+from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.presets import get_preset, train_preset, with_steps
+
+FAST_DECAY = ExponentialDecay(1.0, 0.9995, 0.1)
+
+ENVS = {
+    "FrozenLake 4x4": EnvConfig("FrozenLake-v1"),
+    "FrozenLake 8x8": EnvConfig("FrozenLake8x8-v1"),
+    "FrozenLake 4x4, time buckets": EnvConfig("FrozenLake-v1", time_buckets=5),
+    "CliffWalking": EnvConfig("CliffWalking-v1", {"max_episode_steps": 50}),
+    "Taxi, rainy": EnvConfig("Taxi-v4", {"is_rainy": True}),
+    "Pendulum, angle bins": get_preset("pendulum").env,
+    "Pendulum, the blog's bins": get_preset("pendulum-blog").env,
+}
+
+
+@pytest.mark.parametrize("name", list(ENVS))
+@pytest.mark.parametrize(
+    "random_ties, truncation_is_terminal", [(True, False), (False, False), (True, True)]
+)
+def test_one_env_per_run_is_the_scalar_loop_bit_for_bit(name, random_ties, truncation_is_terminal):
+    env_config = ENVS[name]
+    config = QLearningConfig(
+        n_steps=3_000,
+        epsilon=FAST_DECAY,
+        random_ties=random_ties,
+        truncation_is_terminal=truncation_is_terminal,
+    )
+    scalar = q_learning(env_config.make(), config, seed=7, progress=False)
+    compiled = train_runs(env_config, config, seeds=[7], progress=False)
+    np.testing.assert_array_equal(compiled.q_tables[0], scalar.q_table)
+    np.testing.assert_array_equal(compiled.episode_returns[0], scalar.episode_returns)
+    np.testing.assert_array_equal(compiled.episode_lengths[0], scalar.episode_lengths)
+
+
+def test_a_linear_schedule_and_a_callback_are_the_scalar_loop_bit_for_bit():
+    env_config = ENVS["FrozenLake 8x8"]
+    config = QLearningConfig(n_steps=20_000, epsilon=LinearDecay(1.0, 0.05, 7_777),
+                             callback_freq=3_000)  # fmt: skip
+    model = tabular_model(env_config.make())
+    scalar = q_learning(
+        env_config.make(), config, seed=2, callback=lambda q: exact_greedy_return(model, q),
+        progress=False,
+    )  # fmt: skip
+    compiled = train_runs(
+        env_config, config, seeds=[2], callback=lambda q: exact_greedy_return(model, q),
+        progress=False,
+    )  # fmt: skip
+    np.testing.assert_array_equal(compiled.best_q_tables[0], scalar.best_q_table)
+    np.testing.assert_array_equal(compiled.test_steps, scalar.test_steps)
+    np.testing.assert_array_equal(compiled.test_scores[:, 0], scalar.test_scores)
+
+
+def test_the_presets_train_the_same_table_on_both_engines():
+    preset = with_steps(get_preset("frozenlake"), 20_000)
+    compiled = train_preset(preset, seed=1, progress=False)
+    scalar = train_preset(dataclasses.replace(preset, engine="scalar"), seed=1, progress=False)
+    np.testing.assert_array_equal(compiled.best_q_table, scalar.best_q_table)
+    assert compiled.best_score == scalar.best_score
+
+
+def test_each_run_depends_on_its_own_seed_only():
+    env_config, config = ENVS["FrozenLake 8x8"], QLearningConfig(n_steps=5_000)
+    together = train_runs(env_config, config, seeds=[5, 6, 7], n_envs=3, progress=False)
+    alone = train_runs(env_config, config, seeds=[6], n_envs=3, progress=False)
+    np.testing.assert_array_equal(together.q_tables[1], alone.q_tables[0])
+    assert not np.array_equal(together.q_tables[0], together.q_tables[1])
+
+
+def test_envs_of_a_run_take_steps_in_turn():
+    # np.argmax's LEFT for ever in the start corner: only the 100-step limit ends an episode
+    env_config = EnvConfig("FrozenLake-v1", {"is_slippery": False})
+    config = QLearningConfig(
+        n_steps=800, epsilon=ExponentialDecay(0.0, 1.0, 0.0), random_ties=False
+    )
+    result = train_runs(env_config, config, seeds=[0], n_envs=4, progress=False)
+    # four envs in turn: each reaches its 100th step within run steps 397 .. 400
+    assert result.episode_end_steps[0].tolist() == [397, 398, 399, 400, 797, 798, 799, 800]
+    assert result.episode_lengths[0].tolist() == [100] * 8
+
+
+def test_pcg64_states_round_trip_through_the_generators():
+    generators = [np.random.default_rng(seed) for seed in (0, 2**70)]
+    generators[0].random(3)
+    states = generator_states(generators)
+    copies = [np.random.default_rng(0), np.random.default_rng(2**70)]
+    copies[0].random(3)
+    store_generator_states(copies, states)
+    for generator, copy in zip(generators, copies, strict=True):
+        assert generator.random() == copy.random()
+
+
+@pytest.mark.parametrize("name", ["FrozenLake 8x8", "Pendulum, angle bins", "Taxi, rainy"])
+def test_held_out_returns_are_gymnasiums_own_episodes(name):
+    env_config = ENVS[name]
+    env = env_config.make()
+    rng = np.random.default_rng(0)
+    q_tables = rng.random((2, env.observation_space.n, env.action_space.n))
+    q_tables[1] = 0.0  # all ties: every step's choice is the random keys'
+    compiled = held_out_returns(env_config, q_tables, n_episodes=6, seed=40)
+    expected = [[greedy_returns(env, q, 1, seed=40 + j)[0] for j in range(6)] for q in q_tables]
+    np.testing.assert_array_equal(compiled, expected)
+
+
+def test_the_episode_test_plays_new_episodes_each_call():
+    env_config = ENVS["FrozenLake 4x4"]
+    test = EpisodeTest(env_config, n_episodes=50, seed=3)
+    q_tables = np.zeros((1, 16, 4))
+    first, second = test(q_tables), test(q_tables)
+    np.testing.assert_array_equal(first, held_out_returns(env_config, q_tables, 50, 3).mean(1))
+    np.testing.assert_array_equal(second, held_out_returns(env_config, q_tables, 50, 53).mean(1))
+
+
+def test_taxis_fickle_passenger_is_refused():
+    with pytest.raises(ValueError, match="does not step Taxi's fickle passenger"):
+        train_runs(EnvConfig("Taxi-v4", {"fickle_passenger": True}), QLearningConfig(),
+                   seeds=[0], progress=False)  # fmt: skip
+
+
+def test_no_seeds_are_refused():
+    with pytest.raises(ValueError, match="at least one seed, got none"):
+        train_runs(ENVS["FrozenLake 4x4"], QLearningConfig(), seeds=[], progress=False)
+
+
+def test_the_frozenlake8x8_preset_reaches_085_on_five_seeds_at_once():
+    from tabq.presets import train_runs as train_preset_runs
+
+    preset = get_preset("frozenlake8x8")
+    result = train_preset_runs(preset, seeds=list(range(5)), progress=False)
+    success = exact_greedy_return(tabular_model(preset.env.make()), result.best_q_tables)
+    assert success.shape == (5,)
+    assert np.all(success >= 0.85), success
