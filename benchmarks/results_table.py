@@ -70,8 +70,9 @@ def throughput_rows(n_steps: int, n_repeats: int) -> list[str]:
     for env_name in ("frozenlake", "pendulum"):
         median = measure(env_name, n_steps, n_repeats)
         for loop, rate in median.items():
+            label = {"frozenlake": "frozenlake8x8"}.get(env_name, env_name)
             rows.append(
-                f"| {env_name} | {loop} | {rate:,.0f} | {rate / median['blog']:.1f} | "
+                f"| {label} | {loop} | {rate:,.0f} | {rate / median['blog']:.1f} | "
                 f"{median['bare env.step'] / rate:.2f} |"
             )
     return rows

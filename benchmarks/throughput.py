@@ -10,11 +10,13 @@ For each env, interleaved and repeated (the median is reported: the machine is s
   multiplied each step; a tqdm bar updated every step; its 1,000-step test every 5,000 steps;
   truncation treated as terminal);
 - tabq scalar: ``tabq.q_learning`` on the same gymnasium env (test off, no progress bar);
-- tabq batched: ``tabq.batched_q_learning`` on tabq's numpy vector env, R runs x E envs.
+- tabq compiled R=1: ``tabq.engine.train_runs``, one run (one core), 20x the steps;
+- tabq compiled R=2: two runs at once (two cores), 20x the steps each.
 
-Pendulum uses the blog's discretization: (cos, sin, velocity) in 10 x 10 x 10 bins and 11
-Gaussian-kernel torques. Targets: scalar / bare <= 1.5 on FrozenLake; batched >= 50 x blog on
-Pendulum.
+FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use the blog's
+discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
+runs the `pendulum` preset's, angle and velocity in 51 x 41 bins and 9 torques. Targets: 30M
+steps/s on FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
 """
 
 from __future__ import annotations
@@ -30,17 +32,10 @@ import numpy as np
 from tqdm import tqdm
 
 import tabq
-from tabq.vector_envs import PendulumVectorEnv, TabularVectorEnv
-from tabq.wrappers import (
-    DiscreteActions,
-    DiscretizeBox,
-    VectorDiscreteActions,
-    VectorDiscretizeBox,
-    gaussian_kernel_torques,
-)
+from tabq.wrappers import DiscreteActions, DiscretizeBox, gaussian_kernel_torques
 
-BATCH_SHAPES = [(1, 1), (1, 16), (4, 64), (1, 256), (10, 256)]
-"""The (runs R, envs per run E) at which the batched engine is measured."""
+RUNS = (1, 2)
+"""The numbers of runs (cores) at which the compiled engine is measured."""
 TORQUES = gaussian_kernel_torques(11, sigma=0.5)
 PENDULUM_LOW, PENDULUM_HIGH, PENDULUM_BINS = np.array([-1, -1, -8]), np.array([1, 1, 8]), 10
 
@@ -120,11 +115,9 @@ def loops(env_name: str, n_steps: int) -> dict:
     """name -> (function of seed, environment steps it takes)."""
     config = tabq.QLearningConfig(n_steps=n_steps, callback_freq=n_steps)
     if env_name == "frozenlake":
-        make_raw = make_discrete = lambda: gym.make("FrozenLake-v1")  # noqa: E731
+        make_raw = make_discrete = lambda: gym.make("FrozenLake8x8-v1")  # noqa: E731
         key, actions = blog_key_frozenlake, list(range(4))
-
-        def make_vector(num_envs):
-            return TabularVectorEnv(gym.make("FrozenLake-v1"), num_envs)
+        compiled_env = tabq.EnvConfig("FrozenLake8x8-v1")
     else:
         make_raw = lambda: gym.make("Pendulum-v1")  # noqa: E731
         key, actions = blog_key_pendulum, [np.array([t], np.float32) for t in TORQUES]
@@ -132,10 +125,7 @@ def loops(env_name: str, n_steps: int) -> dict:
         def make_discrete():
             return DiscreteActions(DiscretizeBox(gym.make("Pendulum-v1"), PENDULUM_BINS), TORQUES)
 
-        def make_vector(num_envs):
-            return VectorDiscreteActions(
-                VectorDiscretizeBox(PendulumVectorEnv(num_envs), PENDULUM_BINS), TORQUES
-            )
+        compiled_env = tabq.get_preset("pendulum").env
 
     result = {
         "bare env.step": (lambda seed: bare_loop(make_raw, n_steps, seed), n_steps),
@@ -145,19 +135,19 @@ def loops(env_name: str, n_steps: int) -> dict:
             n_steps,
         ),
     }
-    for n_runs, n_envs in BATCH_SHAPES:
-        steps_per_run = max(n_envs, (20 * n_steps // n_runs) // n_envs * n_envs)
-        batched_config = tabq.QLearningConfig(n_steps=steps_per_run, callback_freq=steps_per_run)
+    compiled_config = tabq.QLearningConfig(
+        n_steps=20 * n_steps,
+        callback_freq=20 * n_steps,
+        epsilon=tabq.ExponentialDecay(1.0, 0.9999995, 0.05),
+    )
+    tabq.engine.train_runs(compiled_env, config, seeds=[0], progress=False)  # compile, or load
+    for n_runs in RUNS:
 
-        def run(seed, n_runs=n_runs, n_envs=n_envs, batched_config=batched_config):
-            tabq.batched_q_learning(
-                make_vector(n_runs * n_envs),
-                batched_config,
-                seeds=list(range(seed, seed + n_runs)),
-                progress=False,
-            )
+        def run(seed, n_runs=n_runs):
+            seeds = list(range(seed, seed + n_runs))
+            tabq.engine.train_runs(compiled_env, compiled_config, seeds=seeds, progress=False)
 
-        result[f"tabq batched R={n_runs} E={n_envs}"] = (run, steps_per_run * n_runs)
+        result[f"tabq compiled R={n_runs}"] = (run, compiled_config.n_steps * n_runs)
     return result
 
 
@@ -182,7 +172,7 @@ def main() -> None:
         "--steps",
         type=int,
         default=50_000,
-        help="steps of the single-env loops (the batched ones take 20x)",
+        help="steps of the Python loops (the compiled ones take 20x a run)",
     )
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()

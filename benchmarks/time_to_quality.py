@@ -4,13 +4,13 @@
 
 - FrozenLake8x8-v1 (preset ``frozenlake8x8``): exact success probability >= 0.85 (policy
   evaluation on the transition table, checked every 10,000 steps), on the scalar engine
-  and on the batched engine (16 envs a run);
+  and on the compiled engine;
 - Pendulum-v1 (preset ``pendulum``): mean greedy return >= -200 over 100 fresh episodes,
-  checked every 1,024,000 steps, on the batched engine. (The scalar engine would need about
-  10 minutes for the preset's 20M steps.)
+  checked every 1,000,000 steps, on the compiled engine. (The scalar engine would need
+  tens of minutes for the preset's budget.)
 
-Then the whole budget: 10 runs of the ``frozenlake8x8`` preset (1M steps each) as one batched
-call, its wall time and the exact success of the 10 kept tables.
+Then the whole budget: 10 runs of the ``frozenlake8x8`` preset (1M steps each) as one
+compiled call, its wall time and the exact success of the 10 kept tables.
 
 The clock stops at the first check that passes; the time spent inside the checks themselves
 is subtracted. Each line is one seed; the runs are sequential, one engine at a time.
@@ -54,27 +54,17 @@ def frozenlake(seed: int, engine: str) -> float:
             preset.env.make(), preset.learning, seed=seed, callback=check, progress=False
         )
     else:
-        tabq.batched_q_learning(
-            preset.env.make_vector(preset.n_envs),
-            preset.learning,
-            seeds=[seed],
-            callback=check,
-            progress=False,
+        tabq.engine.train_runs(
+            preset.env, preset.learning, seeds=[seed], callback=check, progress=False
         )
     return check.seconds_to(0.85)
 
 
 def pendulum(seed: int) -> float:
     preset = tabq.get_preset("pendulum")
-    learning = dataclasses.replace(preset.learning, callback_freq=1_024_000)
-    check = TimedCheck(tabq.VectorEpisodeTest(preset.env.make_vector(100), n_runs=1))
-    tabq.batched_q_learning(
-        preset.env.make_vector(preset.n_envs),
-        learning,
-        seeds=[seed],
-        callback=check,
-        progress=False,
-    )
+    learning = dataclasses.replace(preset.learning, callback_freq=1_000_000)
+    check = TimedCheck(tabq.engine.EpisodeTest(preset.env, n_episodes=100, seed=tabq.TEST_SEED))
+    tabq.engine.train_runs(preset.env, learning, seeds=[seed], callback=check, progress=False)
     return check.seconds_to(-200.0)
 
 
@@ -85,7 +75,7 @@ def ten_frozenlake8x8_runs() -> None:
     seconds = time.perf_counter() - started
     success = tabq.exact_greedy_return(tabq.tabular_model(preset.env.make()), result.best_q_tables)
     print(
-        f"10 runs of frozenlake8x8 (1M steps each) in one batched call: {seconds:.1f} s; "
+        f"10 runs of frozenlake8x8 (1M steps each) in one compiled call: {seconds:.1f} s; "
         f"exact success {success.min():.4f} to {success.max():.4f}"
     )
 
@@ -96,8 +86,8 @@ def main() -> None:
     args = parser.parse_args()
     measured = {
         "FrozenLake8x8 exact success >= 0.85, scalar": lambda s: frozenlake(s, "scalar"),
-        "FrozenLake8x8 exact success >= 0.85, batched": lambda s: frozenlake(s, "batched"),
-        "Pendulum mean return >= -200, batched": pendulum,
+        "FrozenLake8x8 exact success >= 0.85, compiled": lambda s: frozenlake(s, "compiled"),
+        "Pendulum mean return >= -200, compiled": pendulum,
     }
     for label, run in measured.items():
         seconds = [run(seed) for seed in range(args.seeds)]
