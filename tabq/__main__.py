@@ -165,8 +165,10 @@ def _record(args: argparse.Namespace) -> None:
     print(f"wrote {args.gif}: {args.episodes} episodes, {n_frames} frames")
 
 
-class _Terminated(Exception):
-    """SIGTERM, raised where the program is so that cleanup runs."""
+class _Terminated(BaseException):
+    """SIGTERM, raised where the program is so that cleanup runs. A BaseException, as
+    KeyboardInterrupt is, so that no ``except Exception`` on the way (numba's compiler has
+    some) can swallow it."""
 
 
 def _raise_terminated(signum, frame):
