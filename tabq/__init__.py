@@ -8,7 +8,7 @@ from importlib.metadata import version
 
 from tabq import engine, plots
 from tabq.config import CheckpointTest, Preset, QLearningConfig
-from tabq.engine import RunsResult
+from tabq.engine import RunsResult, held_out_returns
 from tabq.envs import EnvConfig
 from tabq.evaluation import (
     EVALUATION_SEED,
@@ -29,7 +29,7 @@ from tabq.planning import (
     value_iteration,
 )
 from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
-from tabq.presets import PRESETS, get_preset, held_out_returns, train_preset, train_runs
+from tabq.presets import PRESETS, get_preset, train_preset, train_runs
 from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
 from tabq.wrappers import (

@@ -12,6 +12,7 @@ one line, writes nothing, and exits with status 130.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -158,6 +159,8 @@ def _record(args: argparse.Namespace) -> None:
     if args.gif.exists() and args.run.exists() and args.gif.samefile(args.run):
         raise ValueError(f"refusing to write the GIF over its own run file {args.run}")
     check_writable(args.gif)
+    # rgb_array frames need no display: SDL's dummy driver, unless the user chose one
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     run = load_run(args.run)
     n_frames = record_gif(
         run.make_env(render_mode="rgb_array"), run.q_table, args.gif, args.episodes, args.seed

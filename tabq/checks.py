@@ -14,13 +14,21 @@ TypeError: alpha must be a real number, got bool True
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["check_bool", "check_discrete_env", "check_int", "check_q_table", "check_real"]
+__all__ = [
+    "check_bool",
+    "check_discrete_env",
+    "check_fields",
+    "check_int",
+    "check_q_table",
+    "check_real",
+]
 
 
 def _describe(value) -> str:
@@ -126,3 +134,20 @@ def check_q_table(q_table, shape: tuple[int, int], stacked: bool = False) -> Non
         )
     if not np.all(np.isfinite(q_table)):
         raise ValueError("Q-table holds NaN or infinite values")
+
+
+def check_fields(cls, data, what: str) -> dict:
+    """``data`` (parsed JSON) checked to be an object whose keys are all fields of the
+    dataclass ``cls``; ``what`` names it in the message.
+
+    Raises:
+        TypeError: if ``data`` is not a dict.
+        ValueError: for a key that is not a field, listing the fields.
+    """
+    if not isinstance(data, dict):
+        raise TypeError(f"{what} must be a JSON object, got {type(data).__name__}")
+    names = [field.name for field in dataclasses.fields(cls)]
+    unknown = [str(key)[:40] for key in data if key not in names]
+    if unknown:
+        raise ValueError(f"{what} has unknown fields {unknown}; it takes {', '.join(names)}")
+    return data

@@ -10,8 +10,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from tabq.checks import check_bool, check_int, check_real
-from tabq.envs import EnvConfig, _known_fields
+from tabq.checks import check_bool, check_fields, check_int, check_real
+from tabq.envs import EnvConfig
 from tabq.policy import ExponentialDecay, LinearDecay
 
 __all__ = ["ENGINES", "TEST_KINDS", "CheckpointTest", "Preset", "QLearningConfig"]
@@ -66,7 +66,7 @@ class QLearningConfig:
 
     @classmethod
     def from_dict(cls, data) -> QLearningConfig:
-        data = dict(_known_fields(cls, data, "learning"))
+        data = dict(check_fields(cls, data, "learning"))
         if "epsilon" in data:
             if not isinstance(data["epsilon"], dict):
                 kind = type(data["epsilon"]).__name__
@@ -77,7 +77,7 @@ class QLearningConfig:
                 raise ValueError(
                     f"epsilon kind must be one of {', '.join(SCHEDULES)}, got {str(kind)[:40]!r}"
                 )
-            data["epsilon"] = SCHEDULES[kind](**_known_fields(SCHEDULES[kind], schedule, kind))
+            data["epsilon"] = SCHEDULES[kind](**check_fields(SCHEDULES[kind], schedule, kind))
         return cls(**data)
 
 
@@ -104,7 +104,7 @@ class CheckpointTest:
 
     @classmethod
     def from_dict(cls, data) -> CheckpointTest:
-        return cls(**_known_fields(cls, data, "test"))
+        return cls(**check_fields(cls, data, "test"))
 
 
 @dataclass(frozen=True)
@@ -155,7 +155,7 @@ class Preset:
         Raises:
             TypeError, ValueError: for a missing or unknown field or a bad value.
         """
-        data = dict(_known_fields(cls, data, "preset"))
+        data = dict(check_fields(cls, data, "preset"))
         missing = [name for name in ("name", "description", "env", "learning") if name not in data]
         if missing:
             raise ValueError(f"preset lacks {', '.join(missing)}")

@@ -16,7 +16,6 @@ too. With one env per run both reproduce gymnasium's own env bit for bit (see th
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -50,7 +49,7 @@ def env_model(env_config: EnvConfig) -> kernels.EnvModel:
             compiled).
     """
     env = env_config.make()
-    check_discrete_env(env)
+    n_states, n_actions = check_discrete_env(env)
     limit = time_limit(env)
     none_3d, none_1d = np.zeros((1, 1, 1)), np.zeros(1)
     tabular = {
@@ -102,7 +101,8 @@ def env_model(env_config: EnvConfig) -> kernels.EnvModel:
     return kernels.EnvModel(
         two=2.0,
         is_pendulum=is_pendulum,
-        n_actions=int(env.action_space.n),
+        n_states=n_states,
+        n_actions=n_actions,
         max_episode_steps=int(limit),
         time_buckets=int(env_config.time_buckets or 0),
         **tabular,
@@ -118,26 +118,20 @@ def _wrapper(env, wrapper_class):
 
 def _epsilon_arguments(schedule) -> tuple:
     """The schedule as the compiled ``_epsilon`` takes it, with the first step from which
-    it returns its floor (found with the schedule's own arithmetic)."""
+    it returns its floor: the schedule's ``steps_to_floor``, moved a step at a time until
+    the schedule's own floating-point arithmetic agrees."""
     if isinstance(schedule, ExponentialDecay):
         kind, parameter = 0, schedule.factor
     else:
         kind, parameter = 1, float(schedule.n_steps)
-    if schedule.floor >= schedule.start:
-        floor_step = 0
-    elif kind == 1:
-        floor_step = schedule.n_steps
-    elif schedule.factor == 1.0 or schedule.floor == 0.0:
-        floor_step = np.iinfo(np.int64).max
-    else:
-        # the formula's estimate, then a step either way until the schedule itself agrees
-        floor_step = math.ceil(
-            math.log(schedule.floor / schedule.start) / math.log(schedule.factor)
-        )
-        while floor_step > 0 and schedule(floor_step - 1) <= schedule.floor:
-            floor_step -= 1
-        while schedule(floor_step) > schedule.floor:
-            floor_step += 1
+    try:
+        floor_step = schedule.steps_to_floor
+    except ValueError:  # it never reaches its floor
+        return kind, schedule.start, parameter, schedule.floor, np.iinfo(np.int64).max
+    while floor_step > 0 and schedule(floor_step - 1) <= schedule.floor:
+        floor_step -= 1
+    while schedule(floor_step) > schedule.floor:
+        floor_step += 1
     return kind, schedule.start, parameter, schedule.floor, floor_step
 
 
@@ -210,10 +204,9 @@ def train_runs(
         raise ValueError("train_runs needs at least one seed, got none")
     n_envs = check_int("n_envs", n_envs, 1, 100_000)
     model = env_model(env_config)
-    n_states, n_actions = check_discrete_env(env_config.make())
     n_runs, n_steps = len(seeds), config.n_steps
 
-    q_tables = np.zeros((n_runs, n_states, n_actions))
+    q_tables = np.zeros((n_runs, model.n_states, model.n_actions))
     best_q_tables, best_scores = q_tables.copy(), np.full(n_runs, -np.inf)
     run_rngs = generator_states([np.random.default_rng(seed) for seed in seeds])
     env_rngs = generator_states([g for seed in seeds for g in env_generators(seed, n_envs)])
@@ -231,7 +224,7 @@ def train_runs(
     ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)
     ended_steps = np.zeros((n_runs, chunk), dtype=np.int64)
     n_ended = np.zeros(n_runs, dtype=np.int64)
-    episodes = [[] for _ in range(n_runs)]
+    ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
     step = 0
@@ -245,15 +238,10 @@ def train_runs(
                 *epsilon, config.random_ties, config.truncation_is_terminal, ended_returns,
                 ended_lengths, ended_steps, n_ended,
             )  # fmt: skip
-            for run in range(n_runs):
-                count = n_ended[run]
-                episodes[run].append(
-                    (
-                        ended_returns[run, :count].copy(),
-                        ended_lengths[run, :count].copy(),
-                        ended_steps[run, :count].copy(),
-                    )
-                )
+            for run, (returns, lengths, end_steps) in enumerate(ended):
+                returns.append(ended_returns[run, : n_ended[run]].copy())
+                lengths.append(ended_lengths[run, : n_ended[run]].copy())
+                end_steps.append(ended_steps[run, : n_ended[run]].copy())
             n_ended[:] = 0
             step += length
             if callback is not None and step % config.callback_freq == 0:
@@ -266,24 +254,18 @@ def train_runs(
             bar.update(length)
             if progress:
                 bar.set_postfix(
-                    epsilon=kernels._epsilon(step, *epsilon),
+                    epsilon=config.epsilon(step),
                     best_test=np.max(best_scores) if test_scores else np.nan,
                     refresh=False,
                 )
-
-    def joined(field: int, dtype) -> list[np.ndarray]:
-        return [
-            np.concatenate([chunk[field] for chunk in run_chunks]).astype(dtype)
-            for run_chunks in episodes
-        ]
 
     return RunsResult(
         q_tables=q_tables,
         best_q_tables=best_q_tables if test_scores else q_tables.copy(),
         best_scores=best_scores if test_scores else np.full(n_runs, np.nan),
-        episode_returns=joined(0, float),
-        episode_lengths=joined(1, np.int64),
-        episode_end_steps=joined(2, np.int64),
+        episode_returns=[np.concatenate(returns) for returns, _, _ in ended],
+        episode_lengths=[np.concatenate(lengths) for _, lengths, _ in ended],
+        episode_end_steps=[np.concatenate(end_steps) for _, _, end_steps in ended],
         test_steps=np.array(test_steps, dtype=np.int64),
         test_scores=np.array(test_scores, dtype=float).reshape(len(test_steps), n_runs),
     )
@@ -308,23 +290,26 @@ def held_out_returns(
     Returns:
         Shape (R, n_episodes), or (n_episodes,) for one table.
     """
+    return _held_out_returns(env_model(env_config), q_tables, n_episodes, seed)
+
+
+def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray:
+    """:func:`held_out_returns` on an env model already built."""
     n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
     seed = check_int("seed", seed, 0)
     q_tables = np.asarray(q_tables)
     stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
-    shape = check_discrete_env(env_config.make())
+    shape = (model.n_states, model.n_actions)
     if not (stacked.ndim == 3 and stacked.shape[1:] == shape):
         raise ValueError(
             f"q_tables must have shape (n_runs, {shape[0]}, {shape[1]}) or "
             f"({shape[0]}, {shape[1]}) for this env, got {q_tables.shape}"
         )
     check_q_table(stacked, shape, stacked=True)
-    model = env_model(env_config)
     episode_states = generator_states([np.random.default_rng(seed + j) for j in range(n_episodes)])
-    n_runs = len(stacked)
-    env_rngs = np.tile(episode_states, (n_runs, 1, 1))
-    tie_rngs = env_rngs.copy()
-    returns = np.zeros((n_runs, n_episodes))
+    env_rngs = np.tile(episode_states, (len(stacked), 1, 1))
+    tie_rngs = env_rngs.copy()  # each episode's ties: a generator seeded as its env is
+    returns = np.zeros((len(stacked), n_episodes))
     kernels.greedy_episodes(
         model, np.ascontiguousarray(stacked, dtype=np.float64), env_rngs, tie_rngs, returns
     )
@@ -342,11 +327,11 @@ class EpisodeTest:
     """
 
     def __init__(self, env_config: EnvConfig, n_episodes: int, seed: int):
-        self.env_config = env_config
         self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
         self._next_seed = check_int("seed", seed, 0)
+        self._model = env_model(env_config)
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
-        returns = held_out_returns(self.env_config, q_tables, self.n_episodes, self._next_seed)
+        returns = _held_out_returns(self._model, q_tables, self.n_episodes, self._next_seed)
         self._next_seed += self.n_episodes
         return returns.mean(axis=-1)

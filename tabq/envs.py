@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 
-from tabq.checks import check_bool, check_int, check_real
+from tabq.checks import check_bool, check_fields, check_int, check_real
 from tabq.wrappers import (
     AngleFeatures,
     DiscreteActions,
@@ -255,15 +255,4 @@ class EnvConfig:
         Raises:
             TypeError, ValueError: as the constructor, and for a key it does not know.
         """
-        return cls(**_known_fields(cls, data, "env"))
-
-
-def _known_fields(cls, data, what: str) -> dict:
-    """``data`` checked to be a dict whose keys are all fields of the dataclass ``cls``."""
-    if not isinstance(data, dict):
-        raise TypeError(f"{what} must be a JSON object, got {type(data).__name__}")
-    names = [f.name for f in dataclasses.fields(cls)]
-    unknown = [str(key)[:40] for key in data if key not in names]
-    if unknown:
-        raise ValueError(f"{what} has unknown fields {unknown}; it takes {', '.join(names)}")
-    return data
+        return cls(**check_fields(cls, data, "env"))

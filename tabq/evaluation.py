@@ -6,7 +6,8 @@ training. Picking the best of many noisy tests is optimistic: the kept Q-table's
 overstates what it does on fresh episodes. The tests here make that choice explicit:
 
 - :class:`BlogTest`: the blog's protocol, done right (it counts only finished episodes);
-- :class:`EpisodeTest`: the mean greedy return over a fixed number of whole episodes;
+- :class:`tabq.engine.EpisodeTest`: the mean greedy return over a fixed number of whole
+  episodes, compiled;
 - :class:`ExactTest`: the exact expected return from the env's transition table (no noise).
 """
 
@@ -25,7 +26,6 @@ __all__ = [
     "TEST_SEED",
     "bootstrap_ci",
     "BlogTest",
-    "EpisodeTest",
     "ExactTest",
     "greedy_episode",
     "greedy_returns",
@@ -183,23 +183,6 @@ class BlogTest:
         # A new test starts a new episode: the unfinished one is not scored.
         self._obs, _ = self.env.reset()
         return float(np.mean(finished_returns)) if finished_returns else np.nan
-
-
-class EpisodeTest:
-    """Mean greedy return over ``n_episodes`` whole episodes (see :func:`greedy_returns`).
-
-    Each test continues its own env's random stream, so successive tests see fresh episodes.
-    """
-
-    def __init__(self, env: gym.Env, n_episodes: int = 100, seed: int = EVALUATION_SEED):
-        check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
-        self.env, self.n_episodes = env, n_episodes
-        self._seeds = np.random.SeedSequence(seed)
-
-    def __call__(self, q_table: np.ndarray) -> float:
-        (test_seed,) = self._seeds.spawn(1)
-        seed = int(test_seed.generate_state(1)[0])
-        return float(np.mean(greedy_returns(self.env, q_table, self.n_episodes, seed)))
 
 
 class ExactTest:

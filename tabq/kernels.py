@@ -40,6 +40,7 @@ EnvModel = namedtuple(
     "EnvModel",
     [
         "is_pendulum",  # bool: Pendulum-v1 from its equations, else a toy-text table
+        "n_states",  # int: the observed states, time buckets included
         "n_actions",  # int
         "max_episode_steps",  # int: the time limit
         "time_buckets",  # int: 0 for none, else obs * time_buckets + bucket
@@ -63,9 +64,10 @@ EnvModel = namedtuple(
         "two",  # float64 2.0, held as data (see _step)
     ],
 )
-"""Everything the compiled loop needs to step one kind of env (see :mod:`tabq.envs`)."""
+"""Everything the compiled loop needs to step one kind of env, read off the gymnasium env
+by :func:`tabq.engine.env_model`."""
 
-_DT = 0.05
+_DT = 0.05  # Pendulum-v1's time step, maximal speed and maximal torque
 _MAX_SPEED = 8.0
 _MAX_TORQUE = np.float32(2.0)
 
@@ -90,6 +92,7 @@ def _greedy(q_row, keys, first_key, random_ties):
 
 @numba.njit(cache=True, inline="always")
 def _max(q_row):
+    """max_a Q(s, a), as a loop (no temporary array)."""
     best = q_row[0]
     for value in q_row[1:]:
         best = max(best, value)
@@ -113,6 +116,8 @@ def _pendulum_obs(model, theta, theta_dot):
     sin = np.float32(np.sin(theta))
     velocity = np.float32(theta_dot)
     if model.angle_features:
+        # (angle, velocity); the third entry is never read (two bins), it keeps both branches
+        # a 3-tuple of one type for the compiler
         features = (np.float32(np.arctan2(sin, cos)), velocity, velocity)
     else:
         features = (cos, sin, velocity)
@@ -146,7 +151,16 @@ def _reset(model, env_rng, state_index, state_real):
 
 @numba.njit(cache=True, inline="always")
 def _step(model, env_rng, state_index, state_real, action):
-    """One env step in place; returns (raw next observation, reward, terminated)."""
+    """One env step in place; returns (raw next observation, reward, terminated).
+
+    A toy-text env samples outcome k of ``P[s][a]`` with one uniform (see
+    :func:`_categorical`). Pendulum-v1 is gymnasium's ``PendulumEnv.step``::
+
+        u          = clip(torque, -2, 2)
+        reward     = -(normalize(theta)^2 + 0.1 * theta_dot^2 + 0.001 * u^2)
+        theta_dot' = clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l^2) u) dt, -8, 8)
+        theta'     = theta + theta_dot' dt
+    """
     if model.is_pendulum:
         theta, theta_dot = state_real[0], state_real[1]
         u = min(max(model.torques[action], -_MAX_TORQUE), _MAX_TORQUE)

@@ -1,8 +1,7 @@
 """Action selection: greedy with uniform random tie-breaking, epsilon-greedy, epsilon schedules.
 
-:func:`greedy_action` works on one row of Q-values (shape ``(n_actions,)``) and on a batch
-of rows (shape ``(..., n_actions)``) alike; the compiled engine makes the same choice from
-the same random keys (see :mod:`tabq.kernels`).
+:func:`greedy_action` chooses from one row of Q-values; the compiled engine makes the same
+choice from the same random keys (see :mod:`tabq.kernels`).
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ __all__ = ["ExponentialDecay", "LinearDecay", "greedy_action"]
 
 def greedy_action(
     q_values: np.ndarray, rng: np.random.Generator | np.ndarray, random_ties: bool = True
-) -> np.ndarray:
+) -> np.intp:
     """A maximizer of the Q-values, chosen uniformly at random among ties.
 
     ``np.argmax`` returns the *first* maximizer, so on an all-zero Q-table it always picks
@@ -35,28 +34,21 @@ def greedy_action(
     1
 
     Args:
-        q_values: Q-values with actions on the last axis, shape ``(..., n_actions)``.
-        rng: the generator that breaks ties, or the uniform random keys themselves (an
-            array shaped like ``q_values``: among tied actions the one with the largest key
-            wins).
+        q_values: the Q-values of one state, shape ``(n_actions,)``.
+        rng: the generator that breaks ties (it draws ``n_actions`` keys), or the uniform
+            random keys themselves (among tied actions the one with the largest key wins).
         random_ties: False gives ``np.argmax``'s choice, the first tied action (kept to
             measure what random tie-breaking is worth).
 
     Returns:
-        The chosen actions, shape ``q_values.shape[:-1]`` (a 0-d array for one row).
+        The chosen action's index.
     """
     random_keys = rng.random(q_values.shape) if isinstance(rng, np.random.Generator) else rng
     if not random_ties:
-        return np.argmax(q_values, axis=-1)
-    # Both lines below pick the maximizer with the largest random key, so each tied action
-    # wins with equal chance; one row is faster by lexsort, a batch by a masked argmax.
-    if q_values.ndim == 1:
-        # lexsort orders by its last key first (Q), then by the random key: the last
-        # position holds the maximizer with the largest key
-        return np.lexsort((random_keys, q_values))[-1]
-    # maximizers score 1 + key in [1, 2), the others key in [0, 1)
-    is_max = q_values == q_values.max(axis=-1, keepdims=True)
-    return np.argmax(is_max + random_keys, axis=-1)
+        return np.argmax(q_values)
+    # lexsort orders by its last key first (Q), then by the random key: the last position
+    # holds the maximizer with the largest key, so each tied action wins with equal chance
+    return np.lexsort((random_keys, q_values))[-1]
 
 
 def _check_start_and_floor(schedule) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 
 from tabq import engine
 from tabq.config import CheckpointTest, Preset, QLearningConfig
-from tabq.engine import RunsResult, held_out_returns
+from tabq.engine import RunsResult
 from tabq.envs import EnvConfig
 from tabq.evaluation import TEST_SEED, BlogTest, ExactTest
 from tabq.learner import TrainResult, q_learning
@@ -22,7 +22,6 @@ from tabq.wrappers import gaussian_kernel_torques
 __all__ = [
     "PRESETS",
     "get_preset",
-    "held_out_returns",
     "train_preset",
     "train_runs",
     "with_steps",
@@ -196,6 +195,4 @@ def train_runs(
 
 
 def _learning(preset: Preset, n_steps: int | None) -> QLearningConfig:
-    if n_steps is None:
-        return preset.learning
-    return dataclasses.replace(preset.learning, n_steps=n_steps)
+    return (preset if n_steps is None else with_steps(preset, n_steps)).learning

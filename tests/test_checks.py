@@ -6,13 +6,12 @@ import pytest
 
 from tabq.checks import check_bool, check_int, check_real
 from tabq.config import QLearningConfig
-from tabq.engine import EpisodeTest
+from tabq.engine import EpisodeTest, held_out_returns
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, bootstrap_ci, greedy_returns
 from tabq.learner import q_learning
 from tabq.planning import tabular_model, value_iteration
 from tabq.policy import ExponentialDecay, LinearDecay
-from tabq.presets import held_out_returns
 from tabq.recording import record_frames
 from tabq.wrappers import gaussian_kernel_torques
 

@@ -4,7 +4,6 @@ import pytest
 
 from tabq.evaluation import (
     BlogTest,
-    EpisodeTest,
     ExactTest,
     bootstrap_ci,
     greedy_returns,
@@ -62,15 +61,6 @@ def test_blog_test_scores_only_finished_episodes():
 
 def test_blog_test_without_a_finished_episode_scores_nan():
     assert np.isnan(BlogTest(three_step_episodes(), n_steps=2)(np.zeros((1, 1))))
-
-
-def test_episode_test_is_the_mean_greedy_return_on_new_episodes_each_time():
-    env = gym.make("FrozenLake-v1")
-    q_table = value_iteration(tabular_model(env), 0.99)
-    test = EpisodeTest(env, n_episodes=200, seed=1)
-    scores = [test(q_table) for _ in range(3)]
-    assert all(0.0 <= score <= 1.0 for score in scores)
-    assert len(set(scores)) > 1
 
 
 def test_exact_test_is_the_exact_greedy_return():

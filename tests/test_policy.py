@@ -35,13 +35,6 @@ def test_without_random_ties_the_first_tied_action_always_wins(rng):
     assert {int(greedy_action(q_values, rng, random_ties=False)) for _ in range(50)} == {1}
 
 
-def test_greedy_action_works_on_a_batch_of_rows(rng):
-    q_values = np.array([[0.0, 1.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 5.0]])
-    actions = greedy_action(q_values, rng)
-    assert actions.shape == (3,)
-    assert actions.tolist() == [1, 0, 2]
-
-
 def test_greedy_action_is_reproducible_from_the_seed():
     draws = [
         [int(greedy_action(np.zeros(4), np.random.default_rng(7))) for _ in range(5)]
@@ -80,15 +73,6 @@ def test_bad_schedules_are_refused(kwargs, message):
         ExponentialDecay(**kwargs)
 
 
-def test_one_row_and_a_batch_pick_the_same_tied_action_for_the_same_keys(rng):
-    # greedy_action computes one row by lexsort and a batch by a masked argmax: same answer
-    q_values = rng.integers(0, 3, size=(500, 6)).astype(float)  # many ties
-    keys = rng.random((500, 6))
-    batch = greedy_action(q_values, keys)
-    rows = [int(greedy_action(q_values[i], keys[i])) for i in range(500)]
-    assert batch.tolist() == rows
-
-
 def test_linear_decay_follows_its_formula():
     schedule = LinearDecay(start=1.0, floor=0.2, n_steps=4)
     # 1 - 0.8 * t / 4: 1.0, 0.8, 0.6, 0.4, then the floor
@@ -106,7 +90,8 @@ def test_linear_decay_refuses_bad_input():
 def test_random_ties_off_is_np_argmax(rng):
     q_values = rng.integers(0, 2, size=(200, 4)).astype(float)
     keys = rng.random((200, 4))
-    np.testing.assert_array_equal(
-        greedy_action(q_values, keys, random_ties=False), np.argmax(q_values, axis=1)
-    )
+    chosen = [
+        int(greedy_action(q, k, random_ties=False)) for q, k in zip(q_values, keys, strict=True)
+    ]
+    assert chosen == np.argmax(q_values, axis=1).tolist()
     assert int(greedy_action(np.zeros(4), rng, random_ties=False)) == 0
