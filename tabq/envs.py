@@ -13,7 +13,8 @@ crafted file can neither run code nor exhaust memory nor loop for ever.
 Traceback (most recent call last):
 ...
 ValueError: env id must be one of FrozenLake-v1, FrozenLake8x8-v1, CliffWalking-v1, \
-CliffWalkingSlippery-v1, Taxi-v3, Taxi-v4, Pendulum-v1, got 'evilmod:FrozenLake-v1'
+CliffWalkingSlippery-v1, Taxi-v3, Taxi-v4, tabq/MaximizationBias-v0, Pendulum-v1, got \
+'evilmod:FrozenLake-v1'
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 
 from tabq.checks import check_bool, check_fields, check_int, check_real
+from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import (
     AngleFeatures,
     DiscreteActions,
@@ -47,8 +49,10 @@ TOY_TEXT_IDS = (
     "CliffWalkingSlippery-v1",
     "Taxi-v3",
     "Taxi-v4",
+    MAXIMIZATION_BIAS_ID,
 )
-"""gymnasium's toy-text envs with a transition table ``P`` (Taxi-v3 on gymnasium < 1.3)."""
+"""gymnasium's toy-text envs with a transition table ``P`` (Taxi-v3 on gymnasium < 1.3), and
+tabq's own (:mod:`tabq.toy_envs`)."""
 SUPPORTED_ENV_IDS = (*TOY_TEXT_IDS, "Pendulum-v1")
 """Every env id tabq builds. Anything else is refused before gymnasium sees it."""
 
@@ -81,6 +85,7 @@ _ALLOWED_KWARGS = {
             "fickle_probability": lambda value: check_real("fickle_probability", value, 0.0, 1.0),
         },
     ),
+    MAXIMIZATION_BIAS_ID: {"n_actions": lambda value: check_int("n_actions", value, 2, 1_000)},
     "Pendulum-v1": {"g": lambda value: check_real("g", value, 0.0, 100.0, low_open=True)},
 }
 

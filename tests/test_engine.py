@@ -14,6 +14,7 @@ from tabq.pcg64 import generator_states, store_generator_states
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, with_steps
+from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 
 FAST_DECAY = ExponentialDecay(1.0, 0.9995, 0.1)
 
@@ -23,6 +24,7 @@ ENVS = {
     "FrozenLake 4x4, time buckets": EnvConfig("FrozenLake-v1", time_buckets=5),
     "CliffWalking": EnvConfig("CliffWalking-v1", {"max_episode_steps": 50}),
     "Taxi, rainy": EnvConfig("Taxi-v4", {"is_rainy": True}),
+    "Maximization bias, 10 actions": EnvConfig(MAXIMIZATION_BIAS_ID, {"n_actions": 10}),
     "Pendulum, angle bins": get_preset("pendulum").env,
     "Pendulum, the blog's bins": get_preset("pendulum-blog").env,
 }
