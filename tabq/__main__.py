@@ -1,7 +1,7 @@
 """The command line: ``python -m tabq {presets,train,evaluate,record}``.
 
     python -m tabq presets
-    python -m tabq train PRESET [--seed N] [--steps N] [--out RUN.npz]
+    python -m tabq train PRESET [--seed N] [--steps N] [--rule RULE] [--out RUN.npz]
     python -m tabq evaluate RUN.npz [--episodes N] [--seed N]
     python -m tabq record RUN.npz --gif PATH [--episodes N]
 
@@ -21,7 +21,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from tabq.config import MAX_STEPS
+from tabq.config import MAX_STEPS, UPDATE_RULES
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, greedy_returns, success_rate
 from tabq.files import check_writable
 from tabq.planning import (
@@ -30,7 +30,7 @@ from tabq.planning import (
     tabular_model,
     time_bucket_greedy_return,
 )
-from tabq.presets import PRESETS, get_preset, train_preset, with_steps
+from tabq.presets import PRESETS, get_preset, train_preset, with_learning
 from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
 
@@ -81,6 +81,12 @@ def _parser() -> argparse.ArgumentParser:
         type=_steps,
         default=None,
         help="environment steps (default: the preset's)",
+    )
+    train.add_argument(
+        "--rule",
+        choices=list(UPDATE_RULES),
+        default=None,
+        help="the update rule (default: the preset's)",
     )
     train.add_argument(
         "--out", type=Path, default=None, help="run file to write (default: runs/PRESET-seedN.npz)"
@@ -143,8 +149,8 @@ def _report(run: Run, n_episodes: int, seed: int) -> str:
 
 def _train(args: argparse.Namespace) -> None:
     preset = get_preset(args.preset)
-    if args.steps is not None:
-        preset = with_steps(preset, args.steps)
+    changes = {"n_steps": args.steps, "update_rule": args.rule}
+    preset = with_learning(preset, **{k: v for k, v in changes.items() if v is not None})
     out = check_writable(args.out or Path("runs") / f"{preset.name}-seed{args.seed}.npz")
     started = time.perf_counter()
     result = train_preset(preset, seed=args.seed)
@@ -183,8 +189,9 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         if args.command == "presets":
+            width = max(map(len, PRESETS))
             for preset in PRESETS.values():
-                print(f"{preset.name:16} {preset.description}")
+                print(f"{preset.name:{width}}  {preset.description}")
         elif args.command == "train":
             _train(args)
         elif args.command == "evaluate":

@@ -1,7 +1,8 @@
 """Named configurations: an env and its wrappers, the periodic test, the hyperparameters.
 
 >>> list(PRESETS)
-['frozenlake', 'frozenlake8x8', 'pendulum-blog', 'pendulum']
+['frozenlake', 'frozenlake8x8', 'pendulum-blog', 'pendulum', 'cliffwalking', \
+'maximization-bias', 'taxi']
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from tabq.envs import EnvConfig
 from tabq.evaluation import TEST_SEED, BlogTest, ExactTest
 from tabq.learner import TrainResult, q_learning
 from tabq.policy import ExponentialDecay
+from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import gaussian_kernel_torques
 
 __all__ = [
@@ -24,7 +26,7 @@ __all__ = [
     "get_preset",
     "train_preset",
     "train_runs",
-    "with_steps",
+    "with_learning",
 ]
 
 
@@ -52,6 +54,8 @@ def _single(test):
     return None if test is None else (lambda q_table: float(test(q_table[None])[0]))
 
 
+CONSTANT_EPSILON = ExponentialDecay(0.1, 1.0, 0.1)
+"""epsilon 0.1 at every step, as in Sutton and Barto's chapter 6 examples."""
 BLOG_TORQUES = tuple(gaussian_kernel_torques(11, sigma=0.5).round(6).tolist())
 """The blog's 11 Gaussian-kernel torques (sigma 0.5), in [-2, 2]."""
 
@@ -130,6 +134,55 @@ PRESETS: dict[str, Preset] = {
             test=CheckpointTest("episodes", length=500),
             engine="compiled",
         ),
+        Preset(
+            name="cliffwalking",
+            description="CliffWalking-v1 as in Sutton and Barto's Example 6.6: epsilon 0.1 "
+            "throughout, alpha 0.5, gamma 1, 25k steps (500+ episodes), a 1,000-step limit, "
+            "best checkpoint by exact test; --rule sarsa learns the safe path",
+            env=EnvConfig("CliffWalking-v1", {"max_episode_steps": 1_000}),
+            learning=QLearningConfig(
+                alpha=0.5,
+                gamma=1.0,
+                n_steps=25_000,
+                epsilon=CONSTANT_EPSILON,
+                callback_freq=2_500,
+            ),
+            test=CheckpointTest("exact"),
+            engine="compiled",
+        ),
+        Preset(
+            name="maximization-bias",
+            description="Sutton and Barto's Example 6.7 (tabq/MaximizationBias-v0): "
+            "Double Q-learning, epsilon 0.1, alpha 0.1, gamma 1, 600 steps (300+ episodes), "
+            "the final table; --rule q-learning shows the bias",
+            env=EnvConfig(MAXIMIZATION_BIAS_ID),
+            learning=QLearningConfig(
+                alpha=0.1,
+                gamma=1.0,
+                n_steps=600,
+                epsilon=CONSTANT_EPSILON,
+                update_rule="double-q",
+                callback_freq=600,
+            ),
+            test=CheckpointTest(None),
+            engine="compiled",
+        ),
+        Preset(
+            name="taxi",
+            description="Taxi-v4 (Taxi-v3's dynamics; the Hugging Face course's env): "
+            "alpha 0.2, gamma 0.99, epsilon x0.99999 a step to 0.05, 500k steps, best "
+            "checkpoint by exact test",
+            env=EnvConfig("Taxi-v4"),
+            learning=QLearningConfig(
+                alpha=0.2,
+                gamma=0.99,
+                n_steps=500_000,
+                epsilon=ExponentialDecay(1.0, 0.99999, 0.05),
+                callback_freq=50_000,
+            ),
+            test=CheckpointTest("exact"),
+            engine="compiled",
+        ),
     )
 }
 """Every preset by name."""
@@ -146,11 +199,10 @@ def get_preset(name: str) -> Preset:
     return PRESETS[name]
 
 
-def with_steps(preset: Preset, n_steps: int) -> Preset:
-    """The same preset with another step budget (a new, checked :class:`Preset`)."""
-    return dataclasses.replace(
-        preset, learning=dataclasses.replace(preset.learning, n_steps=n_steps)
-    )
+def with_learning(preset: Preset, **changes) -> Preset:
+    """The same preset with some learning fields replaced (a new, checked :class:`Preset`),
+    such as another step budget or update rule: ``with_learning(preset, n_steps=5_000)``."""
+    return dataclasses.replace(preset, learning=dataclasses.replace(preset.learning, **changes))
 
 
 def train_preset(
@@ -195,4 +247,4 @@ def train_runs(
 
 
 def _learning(preset: Preset, n_steps: int | None) -> QLearningConfig:
-    return (preset if n_steps is None else with_steps(preset, n_steps)).learning
+    return (preset if n_steps is None else with_learning(preset, n_steps=n_steps)).learning

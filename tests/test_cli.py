@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from tabq.__main__ import main
+from tabq.config import UPDATE_RULES
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.presets import PRESETS, get_preset
 from tabq.runs import RUN_FORMAT, load_run, save_run
@@ -60,6 +61,23 @@ def test_train_evaluate_record_end_to_end(tmp_path):
     recorded = tabq("record", run_path, "--gif", gif_path, "--episodes", 1)
     assert recorded.returncode == 0, recorded.stderr
     assert gif_path.stat().st_size > 0
+
+
+def test_rule_trains_the_preset_with_another_update_rule(tmp_path):
+    run_path = tmp_path / "cliff.npz"
+    result = tabq("train", "cliffwalking", "--rule", "sarsa", "--steps", 5_000, "--out", run_path)
+    assert result.returncode == 0, result.stderr
+    assert "SARSA" in result.stderr  # the bar names the rule
+    learning = load_run(run_path).preset.learning
+    assert (learning.update_rule, learning.n_steps) == ("sarsa", 5_000)
+    assert "exact expected return within the 1000-step limit" in result.stdout
+
+
+def test_an_unknown_rule_lists_the_known_ones(tmp_path):
+    result = tabq("train", "cliffwalking", "--rule", "td-lambda", cwd=tmp_path)
+    assert_one_line_error(result, "argument --rule: invalid choice: 'td-lambda' (choose from")
+    assert all(rule in result.stderr for rule in UPDATE_RULES)
+    assert not (tmp_path / "runs").exists()
 
 
 def test_train_writes_runs_preset_seed_by_default(tmp_path):

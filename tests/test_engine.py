@@ -13,7 +13,7 @@ from tabq.learner import q_learning
 from tabq.pcg64 import generator_states, store_generator_states
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
-from tabq.presets import get_preset, train_preset, with_steps
+from tabq.presets import get_preset, train_preset, with_learning
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 
 FAST_DECAY = ExponentialDecay(1.0, 0.9995, 0.1)
@@ -74,7 +74,7 @@ def test_a_linear_schedule_and_a_callback_are_the_scalar_loop_bit_for_bit(update
 
 
 def test_the_presets_train_the_same_table_on_both_engines():
-    preset = with_steps(get_preset("frozenlake"), 20_000)
+    preset = with_learning(get_preset("frozenlake"), n_steps=20_000)
     compiled = train_preset(preset, seed=1, progress=False)
     scalar = train_preset(dataclasses.replace(preset, engine="scalar"), seed=1, progress=False)
     np.testing.assert_array_equal(compiled.best_q_table, scalar.best_q_table)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from tabq.config import CheckpointTest, Preset
-from tabq.planning import exact_greedy_return, tabular_model
+from tabq.planning import exact_greedy_return, optimal_return, tabular_model
 from tabq.policy import LinearDecay
-from tabq.presets import PRESETS, get_preset, train_preset
+from tabq.presets import PRESETS, get_preset, train_preset, train_runs
 from tabq.wrappers import gaussian_kernel_torques
 
 
@@ -88,3 +88,43 @@ def test_the_tuned_pendulum_observes_angle_and_velocity_in_discrete_bins():
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     assert preset.learning.truncation_is_terminal is False
+
+
+def test_the_chapter_6_presets_use_the_book_s_parameters():
+    cliff, bias = get_preset("cliffwalking").learning, get_preset("maximization-bias").learning
+    for learning in (cliff, bias):
+        assert [learning.epsilon(step) for step in (0, 10**6)] == [0.1, 0.1]
+        assert learning.gamma == 1.0
+    assert (cliff.alpha, bias.alpha, bias.update_rule) == (0.5, 0.1, "double-q")
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_cliffwalking_q_learning_learns_the_edge_and_sarsa_a_safer_path(seed):
+    preset = get_preset("cliffwalking")
+    model = tabular_model(preset.env.make())
+    q_learning = train_preset(preset, seed=seed, progress=False)
+    sarsa = train_runs(preset, [seed], progress=False, update_rule="sarsa").run(0)
+    assert exact_greedy_return(model, q_learning.best_q_table) == optimal_return(model) == -13
+    assert -17 <= exact_greedy_return(model, sarsa.best_q_table) < -13
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_taxi_comes_within_0_05_of_the_exact_optimum(seed):
+    preset = get_preset("taxi")
+    model = tabular_model(preset.env.make())
+    result = train_preset(preset, seed=seed, progress=False)
+    assert exact_greedy_return(model, result.best_q_table) >= optimal_return(model) - 0.05
+
+
+def test_double_q_learning_removes_the_maximization_bias_that_q_learning_shows():
+    """Over 2,000 runs of Example 6.7, Q-learning goes left far more often than half the
+    time early on; Double Q-learning never does (the standard error is about 0.011)."""
+    preset = get_preset("maximization-bias")
+    left = {}
+    for rule in ("q-learning", "double-q"):
+        result = train_runs(preset, range(2_000), progress=False, update_rule=rule)
+        lengths = np.array([run_lengths[:300] for run_lengths in result.episode_lengths])
+        left[rule] = np.mean(lengths == 2, axis=0)
+    assert left["q-learning"][:20].max() > 0.6
+    assert left["double-q"][:20].max() < 0.55
+    assert left["double-q"][-100:].mean() < left["q-learning"][-100:].mean()

@@ -10,7 +10,7 @@ import pytest
 
 from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.envs import EnvConfig
-from tabq.presets import get_preset, train_preset, with_steps
+from tabq.presets import get_preset, train_preset, with_learning
 from tabq.runs import RUN_FORMAT, load_run, save_run
 
 
@@ -49,7 +49,7 @@ def test_a_run_file_round_trips(tmp_path, preset):
 
 
 def test_the_same_seed_gives_a_byte_identical_run_file(tmp_path, preset):
-    preset = with_steps(preset, 5_000)
+    preset = with_learning(preset, n_steps=5_000)
     digests = set()
     for name in ("first", "second"):
         result = train_preset(preset, seed=4, progress=False)
