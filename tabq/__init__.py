@@ -7,7 +7,7 @@ the README and the command line use re-exported here, grouped in ``__all__`` by 
 from importlib.metadata import version
 
 from tabq import engine, plots
-from tabq.config import CheckpointTest, Preset, QLearningConfig
+from tabq.config import UPDATE_RULES, CheckpointTest, Preset, QLearningConfig
 from tabq.engine import RunsResult, held_out_returns
 from tabq.envs import EnvConfig
 from tabq.evaluation import (
@@ -19,7 +19,14 @@ from tabq.evaluation import (
     greedy_returns,
     keep_best,
 )
-from tabq.learner import TrainResult, q_learning, td_target, td_update
+from tabq.learner import (
+    TrainResult,
+    double_q_value,
+    expected_sarsa_value,
+    q_learning,
+    td_target,
+    td_update,
+)
 from tabq.planning import (
     exact_greedy_return,
     greedy_policy,
@@ -32,6 +39,7 @@ from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import PRESETS, get_preset, train_preset, train_runs
 from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
+from tabq.toy_envs import MAXIMIZATION_BIAS_ID, MaximizationBiasEnv
 from tabq.wrappers import (
     AngleFeatures,
     BoxBins,
@@ -57,12 +65,17 @@ __all__ = [
     "Preset",
     "QLearningConfig",
     "TrainResult",
+    "UPDATE_RULES",
     "q_learning",
     "td_target",
     "td_update",
+    "expected_sarsa_value",
+    "double_q_value",
     "RunsResult",
     # envs and wrappers
     "EnvConfig",
+    "MAXIMIZATION_BIAS_ID",
+    "MaximizationBiasEnv",
     "AngleFeatures",
     "BoxBins",
     "DiscreteActions",

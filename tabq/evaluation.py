@@ -119,8 +119,13 @@ def bootstrap_ci(
     if values.ndim < 1 or len(values) < 2:
         raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {len(values)}")
     rng = np.random.default_rng(seed)
-    resampled = rng.integers(len(values), size=(n_resamples, len(values)))
-    means = values[resampled].mean(axis=1)
+    n_seeds = len(values)
+    resampled = rng.integers(n_seeds, size=(n_resamples, n_seeds))
+    # each resample as how often it drew each seed: its mean is then one matrix product,
+    # without a (n_resamples, n_seeds, ...) copy of the values
+    counts = np.zeros((n_resamples, n_seeds))
+    np.add.at(counts, (np.arange(n_resamples)[:, None], resampled), 1.0)
+    means = (counts @ values.reshape(n_seeds, -1) / n_seeds).reshape(-1, *values.shape[1:])
     tail = (1.0 - confidence) / 2
     return np.quantile(means, tail, axis=0), np.quantile(means, 1.0 - tail, axis=0)
 

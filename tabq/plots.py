@@ -9,6 +9,7 @@ from tabq.evaluation import bootstrap_ci
 
 __all__ = [
     "plot_band",
+    "plot_cliffwalking_paths",
     "plot_epsilon_schedule",
     "plot_frozenlake_policy",
     "plot_gaussian_kernel",
@@ -121,6 +122,43 @@ def plot_frozenlake_policy(
             ax.text(col - 0.35, row - 0.3, "S", color="white", fontsize=9)
     ax.set_xticks([])
     ax.set_yticks([])
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+CLIFFWALKING_SHAPE = (4, 12)
+"""CliffWalking's grid: state = row * 12 + col, the start at (3, 0), the goal at (3, 11) and
+the cliff between them on the bottom row."""
+
+
+def plot_cliffwalking_paths(
+    paths: dict[str, list[int]], ax: plt.Axes | None = None, title: str | None = None
+) -> plt.Axes:
+    """The CliffWalking grid with the cliff shaded and each path (a list of states, start
+    to goal) drawn through the cell centres, each a little apart so that shared cells show.
+
+    >>> ax = plot_cliffwalking_paths({"edge": [36, 24, 25, 37]})
+    >>> len(ax.lines)
+    1
+    """
+    ax = _axes(ax)
+    n_rows, n_cols = CLIFFWALKING_SHAPE
+    cells = np.zeros(CLIFFWALKING_SHAPE)
+    cells[n_rows - 1, 1 : n_cols - 1] = 1.0
+    ax.imshow(cells, cmap="Greys", vmin=0.0, vmax=1.6)
+    ax.text(n_cols / 2 - 0.5, n_rows - 1, "the cliff", ha="center", va="center", color="white")
+    for text, col in (("S", 0), ("G", n_cols - 1)):
+        ax.text(col, n_rows - 1, text, ha="center", va="center", fontsize=14, fontweight="bold")
+    offsets = np.linspace(-0.15, 0.15, len(paths)) if len(paths) > 1 else [0.0]
+    for (label, path), offset in zip(paths.items(), offsets, strict=True):
+        rows, cols = np.divmod(np.asarray(path), n_cols)
+        ax.plot(cols + offset, rows + offset, "-o", markersize=3, lw=2, label=label)
+    ax.set_xticks(np.arange(-0.5, n_cols), minor=True)
+    ax.set_yticks(np.arange(-0.5, n_rows), minor=True)
+    ax.grid(which="minor", color="lightgrey")
+    ax.tick_params(which="both", length=0, labelbottom=False, labelleft=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=len(paths), frameon=False)
     if title:
         ax.set_title(title)
     return ax
