@@ -22,13 +22,15 @@ import tabq
 def measure_preset(name: str, n_seeds: int, n_episodes: int, report=print) -> dict:
     """Train ``name`` on seeds 0 .. n_seeds - 1 and measure each kept table on fresh episodes.
 
-    Returns the per-seed figures: ``scores`` (exact success on toy-text envs, else the mean
-    fresh return), ``fresh`` (mean fresh return), ``best_test`` (the run's own best test
-    score), ``seconds`` (training time), and ``optimum`` (toy-text envs, else None).
+    Returns the per-seed figures: ``scores`` (on toy-text envs the exact expected return,
+    FrozenLake's success probability; else the mean fresh return), ``fresh`` (mean fresh
+    return), ``best_test`` (the run's own best test score), ``seconds`` (training time), and
+    ``optimum`` (toy-text envs, else None).
     """
     preset = tabq.get_preset(name)
     env = preset.env.make()
     model = tabq.tabular_model(env) if hasattr(env.unwrapped, "P") else None
+    exact_label = "exact success" if preset.env.success_return is not None else "exact return"
     figures = {
         "scores": [],
         "fresh": [],
@@ -54,12 +56,12 @@ def measure_preset(name: str, n_seeds: int, n_episodes: int, report=print) -> di
         line = f"  seed {seed}: {n_episodes} fresh episodes {fresh.mean():9.3f} ± {fresh.std():.3f}"
         if model is not None:
             figures["scores"].append(tabq.exact_greedy_return(model, result.best_q_table))
-            line += f", exact success {figures['scores'][-1]:.4f}"
+            line += f", {exact_label} {figures['scores'][-1]:.4f}"
         else:
             figures["scores"].append(fresh.mean())
         report(f"{line}, trained in {figures['seconds'][-1]:.1f} s")
     scores = figures["scores"]
-    label = "exact success" if model is not None else "mean return"
+    label = exact_label if model is not None else "mean return"
     report(
         f"  {label}: min {min(scores):.4f}  mean {np.mean(scores):.4f}  max {max(scores):.4f}; "
         f"training {np.mean(figures['seconds']):.1f} s a seed "

@@ -20,6 +20,7 @@ import numpy as np
 from preset_quality import measure_preset
 from throughput import measure
 
+import tabq
 from tabq.files import write_atomically
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -44,15 +45,17 @@ def preset_rows(n_seeds: int, n_blog_seeds: int, n_episodes: int) -> list[str]:
         "| training a seed |",
         "| --- | --- | --- | --- |",
     ]
-    for name in ("frozenlake", "frozenlake8x8", "pendulum-blog", "pendulum"):
+    for name, preset in tabq.PRESETS.items():
         seeds = n_blog_seeds if name == "pendulum-blog" else n_seeds
         figures = measure_preset(
             name, seeds, n_episodes, report=lambda line: print(line, flush=True)
         )
         seconds = f"{np.mean(figures['seconds']):.1f} s"
         if figures["optimum"] is not None:
-            score = f"exact success {spread(figures['scores'], 4)}, {seeds} seeds"
-            reference = f"optimum within the time limit {figures['optimum']:.4f}"
+            kind = "success" if preset.env.success_return is not None else "return"
+            score = f"exact {kind} {spread(figures['scores'], 4)}, {seeds} seeds"
+            optimum = f"{figures['optimum']:.4f}".replace("-", "−")
+            reference = f"optimum within the time limit {optimum}"
         else:
             score = f"mean return {spread(figures['scores'], 1)}, {seeds} seeds"
             reference = (
@@ -92,8 +95,8 @@ def main() -> None:
         BEGIN,
         f"Written by `python benchmarks/results_table.py`: each preset trained on seeds 0.., "
         f"the kept Q-table measured on {args.episodes} fresh episodes (episode j: gymnasium's env "
-        "seeded `tabq.EVALUATION_SEED + j`, the notebooks' episodes) and, on FrozenLake, exactly, "
-        "by policy evaluation on the transition table.",
+        "seeded `tabq.EVALUATION_SEED + j`, the notebooks' episodes) and, on the toy-text envs, "
+        "exactly, by policy evaluation on the transition table.",
         "",
         *preset_rows(args.seeds, args.blog_seeds, args.episodes),
         "",
