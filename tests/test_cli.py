@@ -65,7 +65,18 @@ def test_train_evaluate_record_end_to_end(tmp_path):
 
 def test_rule_trains_the_preset_with_another_update_rule(tmp_path):
     run_path = tmp_path / "cliff.npz"
-    result = tabq("train", "cliffwalking", "--rule", "sarsa", "--steps", 5_000, "--out", run_path)
+    result = tabq(
+        "train",
+        "cliffwalking",
+        "--rule",
+        "sarsa",
+        "--steps",
+        5_000,
+        "--episodes",
+        10,
+        "--out",
+        run_path,
+    )
     assert result.returncode == 0, result.stderr
     assert "SARSA" in result.stderr  # the bar names the rule
     learning = load_run(run_path).preset.learning

@@ -1,8 +1,11 @@
 """tabq's own toy-text env, Sutton and Barto's maximization-bias MDP (Example 6.7)."""
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
 from tabq.envs import EnvConfig
 from tabq.planning import optimal_return, tabular_model, value_iteration
@@ -81,3 +84,10 @@ def test_bad_arguments_are_refused_by_name(kwargs, error, message):
 def test_it_renders_nothing_and_says_so():
     with pytest.raises(ValueError, match="renders nothing"):
         MaximizationBiasEnv(render_mode="rgb_array")
+
+
+@pytest.mark.parametrize("n_actions", [2, 6])
+def test_gymnasium_s_env_checker_passes_without_a_warning(n_actions):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(MaximizationBiasEnv(n_actions), skip_render_check=True)
