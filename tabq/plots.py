@@ -139,8 +139,8 @@ def plot_cliffwalking_paths(
     to goal) drawn through the cell centres, each a little apart so that shared cells show.
 
     >>> ax = plot_cliffwalking_paths({"edge": [36, 24, 25, 37]})
-    >>> len(ax.lines)
-    1
+    >>> ax.get_legend_handles_labels()[1]
+    ['edge']
     """
     ax = _axes(ax)
     n_rows, n_cols = CLIFFWALKING_SHAPE
@@ -154,10 +154,12 @@ def plot_cliffwalking_paths(
     for (label, path), offset in zip(paths.items(), offsets, strict=True):
         rows, cols = np.divmod(np.asarray(path), n_cols)
         ax.plot(cols + offset, rows + offset, "-o", markersize=3, lw=2, label=label)
-    ax.set_xticks(np.arange(-0.5, n_cols), minor=True)
-    ax.set_yticks(np.arange(-0.5, n_rows), minor=True)
-    ax.grid(which="minor", color="lightgrey")
-    ax.tick_params(which="both", length=0, labelbottom=False, labelleft=False)
+    for row in range(1, n_rows):
+        ax.axhline(row - 0.5, color="lightgrey", lw=0.8, zorder=0.5)
+    for col in range(1, n_cols):
+        ax.axvline(col - 0.5, color="lightgrey", lw=0.8, zorder=0.5)
+    ax.set_xticks([])
+    ax.set_yticks([])
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=len(paths), frameon=False)
     if title:
         ax.set_title(title)
