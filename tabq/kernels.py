@@ -21,7 +21,9 @@ exactly as :func:`tabq.q_learning` does for ``config.update_rule``.
 ``np.random.default_rng(seed)``, ``n_actions + 2`` uniforms a step as in the scalar loop; an
 env's transitions and resets from its own generator, seeded as ``env.reset(seed=...)`` seeds
 gymnasium's. Both are numpy's PCG64, stepped in compiled code (:mod:`tabq.pcg64`). So one
-env per run reproduces ``tabq.q_learning`` on gymnasium's own env, bit for bit.
+env per run reproduces ``tabq.q_learning`` on gymnasium's own env, bit for bit. The loop draws
+only the uniforms it reads (a state without tied actions needs no tie keys) and skips the
+rest with PCG64's jump-ahead, so its generator stays in step with the scalar loop's.
 
 **Envs and runs.** With ``E`` envs per run, step ``t`` of a run is taken by its env ``t mod
 E`` and updates the table at once: exact Q-learning on the merged stream of experience. Env 0
@@ -37,7 +39,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from tabq.pcg64 import next_uniform
+from tabq.pcg64 import advance, next_uniform
 
 __all__ = ["EnvModel", "RULE_CODES", "greedy_episodes", "train_steps"]
 
@@ -118,35 +120,60 @@ def _expected_value(q_row, epsilon):
 
 
 @numba.njit(cache=True, inline="always")
-def _double_q_value(q_update_row, q_evaluate_row, keys, first_key, random_ties):
-    """Double Q-learning's value of s': ``Q_B(s', argmax_a Q_A(s', a))``."""
-    return q_evaluate_row[_greedy(q_update_row, keys, first_key, random_ties)]
+def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties):
+    """Double Q-learning's value of s': ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the next
+    ``n_actions`` uniforms of ``rng``."""
+    return q_evaluate_row[_greedy_drawing(q_update_row, rng, keys, random_ties)]
 
 
 @numba.njit(cache=True, inline="always")
-def _draw(run_rng, uniforms):
-    """Fill ``uniforms`` from the run's generator, in order."""
-    for k in range(uniforms.size):
-        uniforms[k] = next_uniform(run_rng)
+def _tied_argmax(q_row, random_ties):
+    """(the first maximizer of ``q_row``, whether random ties have a tie to break)."""
+    best, best_value, tied = 0, q_row[0], False
+    for action in range(1, q_row.size):
+        value = q_row[action]
+        greater = value > best_value
+        tied = (tied and not greater) or value == best_value
+        best = action if greater else best
+        best_value = value if greater else best_value
+    return best, tied and random_ties
 
 
 @numba.njit(cache=True, inline="always")
-def _epsilon_greedy(q_row, uniforms, epsilon, random_ties):
-    """A uniformly random action if ``uniforms[0] < epsilon`` (``uniforms[1]`` picks it),
-    else :func:`_greedy` with the tie keys from ``uniforms[2]`` on."""
-    if uniforms[0] < epsilon:
-        return int(uniforms[1] * q_row.size)
-    return _greedy(q_row, uniforms, 2, random_ties)
+def _greedy_drawing(q_row, rng, keys, random_ties):
+    """:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys. They
+    are drawn only if there is a tie to break, else skipped (the generator ends in the same
+    state either way)."""
+    best, tied = _tied_argmax(q_row, random_ties)
+    if not tied:
+        advance(rng, q_row.size)
+        return best
+    for k in range(q_row.size):
+        keys[k] = next_uniform(rng)
+    return _greedy(q_row, keys, 0, True)
+
+
+@numba.njit(cache=True, inline="always")
+def _epsilon_greedy(q_row, rng, keys, epsilon, random_ties):
+    """ε-greedy on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning` reads its
+    own: a uniformly random action if the first is below ``epsilon`` (the second picks it),
+    else :func:`_greedy` with the rest as tie keys. Unread uniforms are skipped."""
+    if next_uniform(rng) < epsilon:
+        action = int(next_uniform(rng) * q_row.size)
+        advance(rng, q_row.size)
+        return action
+    advance(rng, 1)
+    return _greedy_drawing(q_row, rng, keys, random_ties)
 
 
 @numba.njit(cache=True, inline="always")
 def _categorical(cumulative, n_outcomes, u):
     """gymnasium's ``categorical_sample``: the first outcome whose cumulative probability
     exceeds ``u`` (0 if none does)."""
+    below = 0
     for k in range(n_outcomes):
-        if cumulative[k] > u:
-            return k
-    return 0
+        below += cumulative[k] <= u
+    return below if below < n_outcomes else 0
 
 
 @numba.njit(cache=True, inline="always")
@@ -178,20 +205,22 @@ def _with_time(model, obs, elapsed):
 
 
 @numba.njit(cache=True, inline="always")
-def _reset(model, env_rng, state_index, state_real):
-    """Start a new episode; returns its first (raw) observation."""
+def _reset(model, env_rng, state_index, env, state_real):
+    """Start env ``env``'s new episode (a toy-text env's state is ``state_index[env]``, the
+    pendulum's ``state_real``); returns its first (raw) observation."""
     if model.is_pendulum:
         state_real[0] = -np.pi + 2.0 * np.pi * next_uniform(env_rng)
         state_real[1] = -1.0 + 2.0 * next_uniform(env_rng)
         return _pendulum_obs(model, state_real[0], state_real[1])
     u = next_uniform(env_rng)
-    state_index[0] = _categorical(model.initial_cumulative, model.initial_cumulative.size, u)
-    return state_index[0]
+    state_index[env] = _categorical(model.initial_cumulative, model.initial_cumulative.size, u)
+    return state_index[env]
 
 
 @numba.njit(cache=True, inline="always")
-def _step(model, env_rng, state_index, state_real, action):
-    """One env step in place; returns (raw next observation, reward, terminated).
+def _step(model, env_rng, state_index, env, state_real, action):
+    """One step of env ``env`` in place (its state as in :func:`_reset`); returns (raw next
+    observation, reward, terminated).
 
     A toy-text env samples outcome k of ``P[s][a]`` with one uniform (see
     :func:`_categorical`). Pendulum-v1 is gymnasium's ``PendulumEnv.step``::
@@ -215,12 +244,12 @@ def _step(model, env_rng, state_index, state_real, action):
         state_real[0] = theta + new_theta_dot * _DT
         state_real[1] = new_theta_dot
         return _pendulum_obs(model, state_real[0], state_real[1]), -costs, False
-    s = state_index[0]
+    s = state_index[env]
     k = _categorical(
         model.cumulative[s, action], model.n_outcomes[s, action], next_uniform(env_rng)
     )
-    state_index[0] = model.next_states[s, action, k]
-    return state_index[0], model.rewards[s, action, k], model.terminated[s, action, k]
+    state_index[env] = model.next_states[s, action, k]
+    return state_index[env], model.rewards[s, action, k], model.terminated[s, action, k]
 
 
 @numba.njit(cache=True, inline="always")
@@ -291,29 +320,30 @@ def train_steps(
         my_next = next_actions[first_env:last_env].copy()
         second = second_tables[run]
         count = n_ended[run]
-        n_uniforms = 2 * n_actions + 3 if rule == 3 else n_actions + 2
-        uniforms = np.empty(n_uniforms)
+        keys = np.empty(n_actions)  # tie keys, when there is a tie to break
         acting_row = np.empty(n_actions)  # double-q acts on the sum of its two tables
-        for step in range(first_step, first_step + n_steps):
-            env = step % envs_per_run
+        env = (first_step % envs_per_run) - 1  # step t is taken by env t mod E, counted
+        for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
+            env += 1
+            if env == envs_per_run:
+                env = 0
             epsilon = _epsilon(
                 step, epsilon_kind, epsilon_start, epsilon_parameter, epsilon_floor,
                 epsilon_floor_step,
             )  # fmt: skip
             s = my_obs[env]
             if my_next[env] < 0:
-                _draw(run_rng, uniforms)
                 if rule == 3:
                     for a in range(n_actions):
                         acting_row[a] = q_table[s, a] + second[s, a]
-                    action = _epsilon_greedy(acting_row, uniforms, epsilon, random_ties)
+                    action = _epsilon_greedy(acting_row, run_rng, keys, epsilon, random_ties)
                 else:
-                    action = _epsilon_greedy(q_table[s], uniforms, epsilon, random_ties)
+                    action = _epsilon_greedy(q_table[s], run_rng, keys, epsilon, random_ties)
             else:
                 action, my_next[env] = my_next[env], -1
 
             raw_next, reward, terminated = _step(
-                model, my_rngs[env], my_index[env : env + 1], my_real[env], action
+                model, my_rngs[env], my_index, env, my_real[env], action
             )
             my_elapsed[env] += 1
             truncated = my_elapsed[env] >= model.max_episode_steps
@@ -321,16 +351,16 @@ def train_steps(
 
             ends_bootstrap = terminated or (truncated and truncation_is_terminal)
             # double-q's coin: update the second table, valued by the first (else the reverse)
-            update_second = rule == 3 and uniforms[2 + n_actions] >= 0.5
+            update_second = rule == 3 and next_uniform(run_rng) >= 0.5
             if rule == 0:
                 next_value = _max(q_table[next_obs])
             elif update_second:
                 next_value = _double_q_value(
-                    second[next_obs], q_table[next_obs], uniforms, 3 + n_actions, random_ties
+                    second[next_obs], q_table[next_obs], run_rng, keys, random_ties
                 )
             elif rule == 3:
                 next_value = _double_q_value(
-                    q_table[next_obs], second[next_obs], uniforms, 3 + n_actions, random_ties
+                    q_table[next_obs], second[next_obs], run_rng, keys, random_ties
                 )
             else:  # sarsa and expected-sarsa look at the policy of the next step
                 next_epsilon = _epsilon(
@@ -342,8 +372,9 @@ def train_steps(
                 elif ends_bootstrap:
                     next_value = 0.0  # no next action: none is drawn
                 else:
-                    _draw(run_rng, uniforms)
-                    chosen = _epsilon_greedy(q_table[next_obs], uniforms, next_epsilon, random_ties)
+                    chosen = _epsilon_greedy(
+                        q_table[next_obs], run_rng, keys, next_epsilon, random_ties
+                    )
                     next_value = q_table[next_obs, chosen]
                     if not truncated:
                         my_next[env] = chosen
@@ -361,7 +392,7 @@ def train_steps(
                 ended_steps[run, count] = step + 1
                 count += 1
                 my_return[env], my_length[env], my_elapsed[env] = 0.0, 0, 0
-                first = _reset(model, my_rngs[env], my_index[env : env + 1], my_real[env])
+                first = _reset(model, my_rngs[env], my_index, env, my_real[env])
                 my_obs[env] = _with_time(model, first, 0)
             else:
                 my_obs[env] = next_obs
@@ -390,13 +421,11 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
         state_index = np.zeros(1, dtype=np.int64)
         state_real = np.zeros(2)
         keys = np.empty(n_actions)
-        obs = _with_time(model, _reset(model, env_rng, state_index, state_real), 0)
+        obs = _with_time(model, _reset(model, env_rng, state_index, 0, state_real), 0)
         total, elapsed = 0.0, 0
         while True:
-            for k in range(n_actions):
-                keys[k] = next_uniform(tie_rng)
-            action = _greedy(q_tables[run, obs], keys, 0, True)
-            raw_next, reward, terminated = _step(model, env_rng, state_index, state_real, action)
+            action = _greedy_drawing(q_tables[run, obs], tie_rng, keys, True)
+            raw_next, reward, terminated = _step(model, env_rng, state_index, 0, state_real, action)
             elapsed += 1
             total += reward
             if terminated or elapsed >= model.max_episode_steps:
@@ -409,5 +438,5 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
 def reset_envs(model, env_rngs, state_index, state_real, obs):
     """Start every env's first episode (as ``env.reset(seed=...)`` does), in place."""
     for env in range(obs.size):
-        first = _reset(model, env_rngs[env], state_index[env : env + 1], state_real[env])
+        first = _reset(model, env_rngs[env], state_index, env, state_real[env])
         obs[env] = _with_time(model, first, 0)

@@ -5,15 +5,27 @@ numpy's ``Generator`` objects cannot be held in a numba array, so each generator
 copied into a row of four ``uint64`` (state high and low word, increment high and low word),
 stepped here exactly as numpy steps it, and copied back afterwards::
 
-    state  <- state * 0x2360ED051FC65DA44385DF649FCCF645 + increment     (mod 2^128)
+    state  <- state * M + increment          (mod 2^128, M = 0x2360ED051FC65DA44385DF649FCCF645)
     output  = rotate_right(high(state) xor low(state), high(state) >> 58)  (64 bits)
     uniform = (output >> 11) * 2^-53                                       in [0, 1)
 
 so that ``uniform`` is the number ``Generator.random()`` would have returned, bit for bit.
+The 128-bit arithmetic is LLVM's own ``i128`` (two or three machine multiplies).
+
+**Skipping ahead.** The loop often has no use for some of the uniforms it must consume to stay
+in step with the scalar loop (the tie keys of a state without ties). :func:`advance` skips
+``delta`` of them at the cost of one affine step per set bit of ``delta``, as numpy's
+``PCG64.advance`` does: ``delta`` steps of ``x -> M x + c`` are ``x -> M^delta x + c (1 + M +
+... + M^(delta-1))``, and the pairs for ``delta = 2^k`` are tabulated.
 
 >>> generator = np.random.default_rng(7)
 >>> states = generator_states([generator])
 >>> bool(next_uniform(states[0]) == np.random.default_rng(7).random())
+True
+>>> advance(states[0], 1000)
+>>> expected = np.random.default_rng(7)
+>>> _ = expected.random(1001)
+>>> bool(next_uniform(states[0]) == expected.random())
 True
 """
 
@@ -23,13 +35,28 @@ from collections.abc import Sequence
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
-__all__ = ["generator_states", "next_uniform", "store_generator_states"]
+__all__ = ["advance", "generator_states", "next_uniform", "store_generator_states"]
 
-_MULTIPLIER_HIGH = np.uint64(0x2360ED051FC65DA4)
-_MULTIPLIER_LOW = np.uint64(0x4385DF649FCCF645)
-_MASK32 = np.uint64(0xFFFFFFFF)
+_MULTIPLIER = 0x2360ED051FC65DA44385DF649FCCF645
 _WORD = 1 << 64
+
+
+def _jump_table() -> np.ndarray:
+    """Row k: ``M^(2^k)`` and ``1 + M + ... + M^(2^k - 1)`` (mod 2^128), as four uint64."""
+    rows, multiplier, increment_factor = [], _MULTIPLIER, 1
+    for _ in range(64):
+        rows.append([multiplier // _WORD, multiplier % _WORD])
+        rows[-1] += [increment_factor // _WORD, increment_factor % _WORD]
+        increment_factor = increment_factor * (multiplier + 1) % _WORD**2
+        multiplier = multiplier * multiplier % _WORD**2
+    return np.array(rows, dtype=np.uint64)
+
+
+_JUMPS = _jump_table()
 
 
 def generator_states(generators: Sequence[np.random.Generator]) -> np.ndarray:
@@ -59,34 +86,49 @@ def store_generator_states(generators: Sequence[np.random.Generator], states: np
         generator.bit_generator.state = full
 
 
-@numba.njit(cache=True, inline="always")
-def _multiply_64(a, b):
-    """The 128-bit product of two 64-bit words, as (high, low)."""
-    a_low, a_high = a & _MASK32, a >> np.uint64(32)
-    b_low, b_high = b & _MASK32, b >> np.uint64(32)
-    low_low = a_low * b_low
-    low_high = a_low * b_high
-    high_low = a_high * b_low
-    middle = (low_low >> np.uint64(32)) + (low_high & _MASK32) + (high_low & _MASK32)
-    low = (low_low & _MASK32) | (middle << np.uint64(32))
-    high = (
-        a_high * b_high
-        + (low_high >> np.uint64(32))
-        + (high_low >> np.uint64(32))
-        + (middle >> np.uint64(32))
-    )
-    return high, low
+@intrinsic
+def _affine_128(typing_context, x_high, x_low, a_high, a_low, b_high, b_low):
+    """``a * x + b`` (mod 2^128) of 128-bit numbers given as (high, low) uint64 words."""
+    u64 = types.uint64
+    signature = types.UniTuple(u64, 2)(u64, u64, u64, u64, u64, u64)
+
+    def codegen(context, builder, signature, args):
+        i128, i64 = ir.IntType(128), ir.IntType(64)
+        shift = ir.Constant(i128, 64)
+
+        def wide(high, low):
+            high = builder.shl(builder.zext(high, i128), shift)
+            return builder.or_(high, builder.zext(low, i128))
+
+        x, a, b = wide(*args[0:2]), wide(*args[2:4]), wide(*args[4:6])
+        result = builder.add(builder.mul(a, x), b)
+        high, low = builder.trunc(builder.lshr(result, shift), i64), builder.trunc(result, i64)
+        return context.make_tuple(builder, signature.return_type, [high, low])
+
+    return signature, codegen
 
 
 @numba.njit(cache=True, inline="always")
 def next_uniform(state) -> float:
     """Step one generator state (a row of 4 uint64, changed in place); its next uniform."""
-    carry_high, low = _multiply_64(state[1], _MULTIPLIER_LOW)
-    high = carry_high + state[1] * _MULTIPLIER_HIGH + state[0] * _MULTIPLIER_LOW
-    new_low = low + state[3]
-    high = high + state[2] + (np.uint64(1) if new_low < low else np.uint64(0))
-    state[0], state[1] = high, new_low
-    xored = high ^ new_low
+    multiplier = _JUMPS[0]
+    high, low = _affine_128(state[0], state[1], multiplier[0], multiplier[1], state[2], state[3])
+    state[0], state[1] = high, low
+    xored = high ^ low
     rotation = high >> np.uint64(58)
     output = (xored >> rotation) | (xored << ((np.uint64(64) - rotation) & np.uint64(63)))
     return float(output >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@numba.njit(cache=True, inline="always")
+def advance(state, delta) -> None:
+    """Skip ``delta`` uniforms of one generator state, in place (numpy's ``PCG64.advance``)."""
+    zero = np.uint64(0)
+    for k in range(64):
+        if delta >> k == 0:
+            break
+        if delta >> k & 1:
+            jump = _JUMPS[k]  # x -> jump_multiplier x + increment * jump_increment_factor
+            add_high, add_low = _affine_128(state[2], state[3], jump[2], jump[3], zero, zero)
+            high, low = _affine_128(state[0], state[1], jump[0], jump[1], add_high, add_low)
+            state[0], state[1] = high, low

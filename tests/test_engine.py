@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import numba
 import numpy as np
 import pytest
 
@@ -10,11 +11,22 @@ from tabq.engine import EpisodeTest, held_out_returns, train_runs
 from tabq.envs import EnvConfig
 from tabq.evaluation import greedy_returns
 from tabq.learner import q_learning
-from tabq.pcg64 import generator_states, store_generator_states
+from tabq.pcg64 import advance, generator_states, next_uniform, store_generator_states
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, with_learning
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
+
+
+@numba.njit
+def skip_uniforms(states, delta):
+    advance(states[0], delta)
+
+
+@numba.njit
+def draw_uniform(states):
+    return next_uniform(states[0])
+
 
 FAST_DECAY = ExponentialDecay(1.0, 0.9995, 0.1)
 
@@ -123,6 +135,15 @@ def test_envs_of_a_run_take_steps_in_turn():
     # four envs in turn: each reaches its 100th step within run steps 397 .. 400
     assert result.episode_end_steps[0].tolist() == [397, 398, 399, 400, 797, 798, 799, 800]
     assert result.episode_lengths[0].tolist() == [100] * 8
+
+
+@pytest.mark.parametrize("delta", [1, 2, 5, 11, 1000, 2**40 + 3])
+def test_pcg64_advance_skips_as_numpys_own(delta):
+    states = generator_states([np.random.default_rng(3)])
+    skip_uniforms(states, delta)
+    expected = np.random.default_rng(3)
+    expected.bit_generator.advance(delta)
+    assert [draw_uniform(states) for _ in range(3)] == expected.random(3).tolist()
 
 
 def test_pcg64_states_round_trip_through_the_generators():
