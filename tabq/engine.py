@@ -117,22 +117,24 @@ def _wrapper(env, wrapper_class):
 
 
 def _epsilon_arguments(schedule) -> tuple:
-    """The schedule as the compiled ``_epsilon`` takes it, with the first step from which
-    it returns its floor: the schedule's ``steps_to_floor``, moved a step at a time until
-    the schedule's own floating-point arithmetic agrees."""
+    """The schedule as the compiled ``_epsilon`` takes it, ``(kind, start, parameter,
+    floor, floor_step)``, with the first step from which it returns its floor: the
+    schedule's ``steps_to_floor``, moved a step at a time until the schedule's own
+    floating-point arithmetic agrees."""
     if isinstance(schedule, ExponentialDecay):
-        kind, parameter = 0, schedule.factor
+        kind, parameter = 0, float(schedule.factor)
     else:
         kind, parameter = 1, float(schedule.n_steps)
     try:
         floor_step = schedule.steps_to_floor
     except ValueError:  # it never reaches its floor
-        return kind, schedule.start, parameter, schedule.floor, np.iinfo(np.int64).max
-    while floor_step > 0 and schedule(floor_step - 1) <= schedule.floor:
-        floor_step -= 1
-    while schedule(floor_step) > schedule.floor:
-        floor_step += 1
-    return kind, schedule.start, parameter, schedule.floor, floor_step
+        floor_step = np.iinfo(np.int64).max
+    else:
+        while floor_step > 0 and schedule(floor_step - 1) <= schedule.floor:
+            floor_step -= 1
+        while schedule(floor_step) > schedule.floor:
+            floor_step += 1
+    return kind, float(schedule.start), parameter, float(schedule.floor), int(floor_step)
 
 
 def env_generators(seed: int, n_envs: int) -> list[np.random.Generator]:
@@ -246,7 +248,7 @@ def train_runs(
                 model, kernels.RULE_CODES[config.update_rule], q_tables, second_tables,
                 next_actions, obs, state_index, state_real, elapsed, episode_return,
                 episode_length, run_rngs, env_rngs, step, length, config.alpha, config.gamma,
-                *epsilon, config.random_ties, config.truncation_is_terminal, ended_returns,
+                epsilon, config.random_ties, config.truncation_is_terminal, ended_returns,
                 ended_lengths, ended_steps, n_ended,
             )  # fmt: skip
             for run, (returns, lengths, end_steps) in enumerate(ended):

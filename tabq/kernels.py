@@ -154,11 +154,12 @@ def _greedy_drawing(q_row, rng, keys, random_ties):
 
 
 @numba.njit(cache=True, inline="always")
-def _epsilon_greedy(q_row, rng, keys, epsilon, random_ties):
+def _epsilon_greedy(q_row, rng, keys, explore, random_ties):
     """ε-greedy on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning` reads its
-    own: a uniformly random action if the first is below ``epsilon`` (the second picks it),
-    else :func:`_greedy` with the rest as tie keys. Unread uniforms are skipped."""
-    if next_uniform(rng) < epsilon:
+    own: the caller drew the first and decided ``explore`` (it is below epsilon); a uniformly
+    random action if so (the second uniform picks it), else :func:`_greedy` with the rest as
+    tie keys. Unread uniforms are skipped."""
+    if explore:
         action = int(next_uniform(rng) * q_row.size)
         advance(rng, q_row.size)
         return action
@@ -253,15 +254,42 @@ def _step(model, env_rng, state_index, env, state_real, action):
 
 
 @numba.njit(cache=True, inline="always")
-def _epsilon(step, kind, start, parameter, floor, floor_step):
-    """The schedules of :mod:`tabq.policy`: kind 0 ExponentialDecay (parameter: factor),
-    kind 1 LinearDecay (parameter: n_steps), in the same floating-point operations; from
-    ``floor_step`` on (where the schedule has reached its floor) just the floor."""
+def _epsilon(step, schedule):
+    """The schedules of :mod:`tabq.policy`, ``schedule = (kind, start, parameter, floor,
+    floor_step)``: kind 0 ExponentialDecay (parameter: factor), kind 1 LinearDecay
+    (parameter: n_steps), in the same floating-point operations; from ``floor_step`` on
+    (where the schedule has reached its floor) just the floor."""
+    kind, start, parameter, floor, floor_step = schedule
     if step >= floor_step:
         return floor
     if kind == 0:
         return max(floor, start * parameter ** np.float64(step))
     return max(floor, start - (start - floor) * np.float64(step) / parameter)
+
+
+_BRACKET_STEPS = 1024
+"""The steps over which :func:`_epsilon_bracket` bounds epsilon."""
+
+
+@numba.njit(cache=True, inline="always")
+def _epsilon_bracket(step, schedule):
+    """Bounds on epsilon over steps ``step .. step + _BRACKET_STEPS``: a schedule never rises,
+    so its values at the two ends, each widened by a relative 1e-12 against rounding."""
+    low = _epsilon(step + _BRACKET_STEPS, schedule) * (1.0 - 1e-12)
+    return low, _epsilon(step, schedule) * (1.0 + 1e-12)
+
+
+@numba.njit(cache=True, inline="always")
+def _below_epsilon(u, step, schedule, bracket):
+    """``u < epsilon(step)``, decided by the bracket when ``u`` falls outside it (an
+    exponential schedule's ``factor ** step`` costs more than the rest of a step), else by
+    epsilon itself."""
+    low, high = bracket
+    if u < low:
+        return True
+    if u >= high:
+        return False
+    return u < _epsilon(step, schedule)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -283,11 +311,7 @@ def train_steps(
     n_steps,
     alpha,
     gamma,
-    epsilon_kind,
-    epsilon_start,
-    epsilon_parameter,
-    epsilon_floor,
-    epsilon_floor_step,
+    schedule,
     random_ties,
     truncation_is_terminal,
     ended_returns,
@@ -322,23 +346,23 @@ def train_steps(
         count = n_ended[run]
         keys = np.empty(n_actions)  # tie keys, when there is a tie to break
         acting_row = np.empty(n_actions)  # double-q acts on the sum of its two tables
+        bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
         env = (first_step % envs_per_run) - 1  # step t is taken by env t mod E, counted
         for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
             env += 1
             if env == envs_per_run:
                 env = 0
-            epsilon = _epsilon(
-                step, epsilon_kind, epsilon_start, epsilon_parameter, epsilon_floor,
-                epsilon_floor_step,
-            )  # fmt: skip
+            if step >= bracket_end:
+                bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
             s = my_obs[env]
             if my_next[env] < 0:
+                explore = _below_epsilon(next_uniform(run_rng), step, schedule, bracket)
                 if rule == 3:
                     for a in range(n_actions):
                         acting_row[a] = q_table[s, a] + second[s, a]
-                    action = _epsilon_greedy(acting_row, run_rng, keys, epsilon, random_ties)
+                    action = _epsilon_greedy(acting_row, run_rng, keys, explore, random_ties)
                 else:
-                    action = _epsilon_greedy(q_table[s], run_rng, keys, epsilon, random_ties)
+                    action = _epsilon_greedy(q_table[s], run_rng, keys, explore, random_ties)
             else:
                 action, my_next[env] = my_next[env], -1
 
@@ -363,18 +387,13 @@ def train_steps(
                     q_table[next_obs], second[next_obs], run_rng, keys, random_ties
                 )
             else:  # sarsa and expected-sarsa look at the policy of the next step
-                next_epsilon = _epsilon(
-                    step + 1, epsilon_kind, epsilon_start, epsilon_parameter, epsilon_floor,
-                    epsilon_floor_step,
-                )  # fmt: skip
                 if rule == 2:
-                    next_value = _expected_value(q_table[next_obs], next_epsilon)
+                    next_value = _expected_value(q_table[next_obs], _epsilon(step + 1, schedule))
                 elif ends_bootstrap:
                     next_value = 0.0  # no next action: none is drawn
                 else:
-                    chosen = _epsilon_greedy(
-                        q_table[next_obs], run_rng, keys, next_epsilon, random_ties
-                    )
+                    explore = _below_epsilon(next_uniform(run_rng), step + 1, schedule, bracket)
+                    chosen = _epsilon_greedy(q_table[next_obs], run_rng, keys, explore, random_ties)
                     next_value = q_table[next_obs, chosen]
                     if not truncated:
                         my_next[env] = chosen
