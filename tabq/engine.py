@@ -62,29 +62,34 @@ def env_model(env_config: EnvConfig) -> kernels.EnvModel:
     }
     pendulum = {
         "gravity_term": 0.0,
-        "torque_term": np.float32(0.0),
         "angle_features": False,
         "bins_low": none_1d,
         "bins_high": none_1d,
         "bins_scale": none_1d,
         "bins_last": none_1d.astype(np.int64),
         "bins_strides": none_1d.astype(np.int64),
-        "torques": none_1d.astype(np.float32),
+        "torque_costs": none_1d,
+        "torque_accelerations": none_1d,
     }
     is_pendulum = env_config.id == "Pendulum-v1"
     if is_pendulum:
         bins = _wrapper(env, DiscretizeBox).box_bins
         unwrapped = env.unwrapped
+        # each torque's terms of PendulumEnv.step, in its own numpy operations (float32)
+        torques = _wrapper(env, DiscreteActions).action_table[:, :1]
+        clipped = [np.clip(u, -unwrapped.max_torque, unwrapped.max_torque)[0] for u in torques]
         pendulum = {
             "gravity_term": float(3 * unwrapped.g / (2 * unwrapped.l)),
-            "torque_term": np.float32(3.0 / (unwrapped.m * unwrapped.l**2)),
+            "torque_costs": np.array([0.001 * (u**2) for u in clipped], dtype=np.float64),
+            "torque_accelerations": np.array(
+                [3.0 / (unwrapped.m * unwrapped.l**2) * u for u in clipped], dtype=np.float64
+            ),
             "angle_features": env_config.angle_features,
             "bins_low": bins.low,
             "bins_high": bins.high,
             "bins_scale": bins._scale,
             "bins_last": bins._last.astype(np.int64),
             "bins_strides": bins._strides,
-            "torques": _wrapper(env, DiscreteActions).action_table[:, 0].astype(np.float32),
         }
     else:
         if env_config.kwargs.get("fickle_passenger"):
@@ -222,7 +227,7 @@ def train_runs(
     env_rngs = generator_states([g for seed in seeds for g in env_generators(seed, n_envs)])
     obs = np.zeros(n_runs * n_envs, dtype=np.int64)
     state_index = np.zeros(n_runs * n_envs, dtype=np.int64)
-    state_real = np.zeros((n_runs * n_envs, 2))
+    state_real = np.zeros((n_runs * n_envs, 3))  # the pendulum's theta, theta_dot, sin(theta)
     elapsed = np.zeros(n_runs * n_envs, dtype=np.int64)
     episode_return = np.zeros(n_runs * n_envs)
     episode_length = np.zeros(n_runs * n_envs, dtype=np.int64)

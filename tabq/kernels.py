@@ -63,23 +63,22 @@ EnvModel = namedtuple(
         "initial_cumulative",  # (S,) float64
         # Pendulum: gymnasium's constants, the wrappers
         "gravity_term",  # float64: 3 g / (2 l)
-        "torque_term",  # float32: 3 / (m l^2)
         "angle_features",  # bool
         "bins_low",  # (D,) float64
         "bins_high",  # (D,) float64
         "bins_scale",  # (D,) float64
         "bins_last",  # (D,) int64
         "bins_strides",  # (D,) int64
-        "torques",  # (A,) float32
+        "torque_costs",  # (A,) float64: each torque's 0.001 u^2, in gymnasium's float32
+        "torque_accelerations",  # (A,) float64: its 3 / (m l^2) u, in float32 too
         "two",  # float64 2.0, held as data (see _step)
     ],
 )
 """Everything the compiled loop needs to step one kind of env, read off the gymnasium env
 by :func:`tabq.engine.env_model`."""
 
-_DT = 0.05  # Pendulum-v1's time step, maximal speed and maximal torque
+_DT = 0.05  # Pendulum-v1's time step and maximal speed
 _MAX_SPEED = 8.0
-_MAX_TORQUE = np.float32(2.0)
 
 
 @numba.njit(cache=True, inline="always")
@@ -178,10 +177,14 @@ def _categorical(cumulative, n_outcomes, u):
 
 
 @numba.njit(cache=True, inline="always")
-def _pendulum_obs(model, theta, theta_dot):
-    """Pendulum's float32 observation, through the wrappers, as a flat bin index."""
+def _pendulum_obs(model, state_real):
+    """Pendulum's float32 observation of ``state_real = (theta, theta_dot, sin(theta))``,
+    through the wrappers, as a flat bin index; it stores the float64 ``sin(theta)`` that the
+    next step's dynamics need."""
+    theta, theta_dot = state_real[0], state_real[1]
+    state_real[2] = np.sin(theta)
     cos = np.float32(np.cos(theta))
-    sin = np.float32(np.sin(theta))
+    sin = np.float32(state_real[2])
     velocity = np.float32(theta_dot)
     if model.angle_features:
         # (angle, velocity); the third entry is never read (two bins), it keeps both branches
@@ -212,7 +215,7 @@ def _reset(model, env_rng, state_index, env, state_real):
     if model.is_pendulum:
         state_real[0] = -np.pi + 2.0 * np.pi * next_uniform(env_rng)
         state_real[1] = -1.0 + 2.0 * next_uniform(env_rng)
-        return _pendulum_obs(model, state_real[0], state_real[1])
+        return _pendulum_obs(model, state_real)
     u = next_uniform(env_rng)
     state_index[env] = _categorical(model.initial_cumulative, model.initial_cumulative.size, u)
     return state_index[env]
@@ -226,25 +229,23 @@ def _step(model, env_rng, state_index, env, state_real, action):
     A toy-text env samples outcome k of ``P[s][a]`` with one uniform (see
     :func:`_categorical`). Pendulum-v1 is gymnasium's ``PendulumEnv.step``::
 
-        u          = clip(torque, -2, 2)
+        u          = clip(torque, -2, 2)      (its terms in u are tabulated, see env_model)
         reward     = -(normalize(theta)^2 + 0.1 * theta_dot^2 + 0.001 * u^2)
         theta_dot' = clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l^2) u) dt, -8, 8)
         theta'     = theta + theta_dot' dt
     """
     if model.is_pendulum:
         theta, theta_dot = state_real[0], state_real[1]
-        u = min(max(model.torques[action], -_MAX_TORQUE), _MAX_TORQUE)
         normalized = ((theta + np.pi) % (2 * np.pi)) - np.pi
         # numpy squares by calling libm's pow, which is not always x * x; a constant 2 would
         # let the compiler turn pow into x * x, the exponent held as data keeps the call.
-        # gymnasium's float32 terms stay float32 (numpy's promotion rules).
-        two, two_f32 = model.two, np.float32(model.two)
-        costs = normalized**two + 0.1 * theta_dot**two + np.float64(np.float32(0.001) * u**two_f32)
-        acceleration = model.gravity_term * np.sin(theta) + np.float64(model.torque_term * u)
+        two = model.two
+        costs = normalized**two + 0.1 * theta_dot**two + model.torque_costs[action]
+        acceleration = model.gravity_term * state_real[2] + model.torque_accelerations[action]
         new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
         state_real[0] = theta + new_theta_dot * _DT
         state_real[1] = new_theta_dot
-        return _pendulum_obs(model, state_real[0], state_real[1]), -costs, False
+        return _pendulum_obs(model, state_real), -costs, False
     s = state_index[env]
     k = _categorical(
         model.cumulative[s, action], model.n_outcomes[s, action], next_uniform(env_rng)
@@ -438,7 +439,7 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
         run, episode = pair // n_episodes, pair % n_episodes
         env_rng, tie_rng = env_rngs[run, episode], tie_rngs[run, episode]
         state_index = np.zeros(1, dtype=np.int64)
-        state_real = np.zeros(2)
+        state_real = np.zeros(3)
         keys = np.empty(n_actions)
         obs = _with_time(model, _reset(model, env_rng, state_index, 0, state_real), 0)
         total, elapsed = 0.0, 0
