@@ -230,9 +230,11 @@ def policy_values(
     tolerance: float = 1e-12,
     max_iterations: int = 1_000_000,
 ) -> np.ndarray:
-    """Exact state values of a stationary policy, ``V(s) = sum_a pi(a|s) Q(s, a)``::
+    """Exact state values of a stationary policy, ``V(s) = sum_a pi(a|s) Q(s, a)``, on the
+    policy's own chain (its rewards and transitions averaged over its actions once)::
 
-        V_0 = 0,   V_k = sum_a pi(a | .) * (r + gamma * continue_prob @ V_{k-1})
+        r_pi(s) = sum_a pi(a|s) r(s, a),   P_pi(s, s') = sum_a pi(a|s) continue_prob(s, a, s')
+        V_0 = 0,   V_k = r_pi + gamma * P_pi @ V_{k-1}
 
     Args:
         model: the MDP.
@@ -248,17 +250,19 @@ def policy_values(
     check_real("gamma", gamma, 0.0, 1.0)
     if horizon is not None:
         check_int("horizon", horizon, 1)
+    reward = np.sum(policy * model.expected_reward, axis=-1)
+    transition = np.einsum("...sa,sat->...st", policy, model.continue_prob)
     values = np.zeros(policy.shape[:-1])
-    n_backups = max_iterations if horizon is None else horizon
-    for _ in range(n_backups):
-        new_values = np.sum(policy * bellman_backup(model, values, gamma), axis=-1)
-        converged = np.max(np.abs(new_values - values)) <= tolerance
+    if horizon is not None:
+        for _ in range(horizon):
+            values = reward + gamma * (transition @ values[..., None])[..., 0]
+        return values
+    for _ in range(max_iterations):
+        new_values = reward + gamma * (transition @ values[..., None])[..., 0]
+        if np.max(np.abs(new_values - values)) <= tolerance:
+            return new_values
         values = new_values
-        if horizon is None and converged:
-            return values
-    if horizon is None:
-        raise ValueError(f"policy evaluation did not converge in {max_iterations} iterations")
-    return values
+    raise ValueError(f"policy evaluation did not converge in {max_iterations} iterations")
 
 
 def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
