@@ -33,7 +33,14 @@ from tabq.planning import transition_arrays
 from tabq.policy import ExponentialDecay
 from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
 
-__all__ = ["EpisodeTest", "RunsResult", "env_model", "held_out_returns", "train_runs"]
+__all__ = [
+    "BlogTestRuns",
+    "EpisodeTest",
+    "RunsResult",
+    "env_model",
+    "held_out_returns",
+    "train_runs",
+]
 
 CHUNK_ENTRIES = 1 << 21
 """About how many steps one compiled chunk takes over all runs (the episode buffers hold
@@ -355,3 +362,46 @@ class EpisodeTest:
         returns = _held_out_returns(self._model, q_tables, self.n_episodes, self._next_seed)
         self._next_seed += self.n_episodes
         return returns.mean(axis=-1)
+
+
+class BlogTestRuns:
+    """The blog's periodic test (:class:`tabq.BlogTest`) of R runs at once, compiled: run
+    ``r``'s table on its own test env, seeded ``seeds[r]`` (its first reset and its
+    tie-breaking generator), continuing from one test to the next. Each call returns the
+    scores ``BlogTest(env_config.make(), n_steps, seeds[r])`` returns on gymnasium's env,
+    call for call and bit for bit (see the tests).
+
+    Args:
+        env_config: the env and its wrappers.
+        n_steps: greedy steps per test.
+        seeds: one test seed per run.
+    """
+
+    def __init__(self, env_config: EnvConfig, n_steps: int, seeds: Sequence[int]):
+        self.n_steps = check_int("n_steps", n_steps, 1, MAX_EVALUATION_EPISODES)
+        seeds = [check_int("seed", seed, 0) for seed in seeds]
+        self._model = env_model(env_config)
+        self._env_rngs = generator_states([np.random.default_rng(seed) for seed in seeds])
+        self._tie_rngs = self._env_rngs.copy()
+        self._state_index = np.zeros(len(seeds), dtype=np.int64)
+        self._state_real = np.zeros((len(seeds), 3))
+        self._obs = np.zeros(len(seeds), dtype=np.int64)
+        kernels.reset_envs(
+            self._model, self._env_rngs, self._state_index, self._state_real, self._obs
+        )
+
+    def __call__(self, q_tables: np.ndarray) -> np.ndarray:
+        shape = (len(self._obs), self._model.n_states, self._model.n_actions)
+        check_q_table(q_tables, shape[1:], stacked=True)
+        if q_tables.shape != shape:
+            raise ValueError(f"q_tables must have shape {shape}, got {q_tables.shape}")
+        finished = np.zeros((len(self._obs), self.n_steps))
+        n_finished = np.zeros(len(self._obs), dtype=np.int64)
+        kernels.blog_test_steps(
+            self._model, np.ascontiguousarray(q_tables, dtype=np.float64), self._env_rngs,
+            self._tie_rngs, self._state_index, self._state_real, self._obs, self.n_steps,
+            finished, n_finished,
+        )  # fmt: skip
+        # as BlogTest: the mean of the finished episodes' returns, NaN if none finished
+        rows = zip(finished, n_finished, strict=True)
+        return np.array([np.mean(row[:count]) if count else np.nan for row, count in rows])

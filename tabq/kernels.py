@@ -41,7 +41,7 @@ import numpy as np
 
 from tabq.pcg64 import advance, next_uniform
 
-__all__ = ["EnvModel", "RULE_CODES", "greedy_episodes", "train_steps"]
+__all__ = ["EnvModel", "RULE_CODES", "blog_test_steps", "greedy_episodes", "train_steps"]
 
 RULE_CODES = {"q-learning": 0, "sarsa": 1, "expected-sarsa": 2, "double-q": 3}
 """The compiled loop's code for each ``QLearningConfig.update_rule``."""
@@ -452,6 +452,33 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
                 break
             obs = _with_time(model, raw_next, elapsed)
         returns[run, episode] = total
+
+
+@numba.njit(cache=True, parallel=True)
+def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real, obs, n_steps,
+                    finished_returns, n_finished):  # fmt: skip
+    """The blog's test of each table ``r`` on its own test env ``r`` (generators
+    ``env_rngs[r]``, ``tie_rngs[r]``), in parallel: ``n_steps`` greedy steps from ``obs[r]``,
+    the return of each episode that finishes written to ``finished_returns[r]`` (their number
+    to ``n_finished[r]``), then a reset, so that the next test starts a new episode."""
+    n_runs, n_actions = q_tables.shape[0], q_tables.shape[2]
+    for run in numba.prange(n_runs):
+        env_rng, tie_rng, real = env_rngs[run], tie_rngs[run], state_real[run]
+        keys = np.empty(n_actions)
+        current, total, elapsed, count = obs[run], 0.0, 0, 0
+        for _ in range(n_steps):
+            action = _greedy_drawing(q_tables[run, current], tie_rng, keys, True)
+            raw_next, reward, terminated = _step(model, env_rng, state_index, run, real, action)
+            elapsed += 1
+            total += reward
+            if terminated or elapsed >= model.max_episode_steps:
+                finished_returns[run, count] = total
+                count += 1
+                total, elapsed = 0.0, 0
+                raw_next = _reset(model, env_rng, state_index, run, real)
+            current = _with_time(model, raw_next, elapsed)
+        obs[run] = _with_time(model, _reset(model, env_rng, state_index, run, real), 0)
+        n_finished[run] = count
 
 
 @numba.njit(cache=True)

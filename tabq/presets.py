@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-
 from tabq import engine
 from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.engine import RunsResult
 from tabq.envs import EnvConfig
-from tabq.evaluation import TEST_SEED, BlogTest, ExactTest
+from tabq.evaluation import TEST_SEED, ExactTest
 from tabq.learner import TrainResult, q_learning
 from tabq.policy import ExponentialDecay
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
@@ -43,9 +41,8 @@ def make_test(test: CheckpointTest, env: EnvConfig, seeds: list[int]):
         return ExactTest(env.make())
     if test.kind == "episodes":
         return engine.EpisodeTest(env, n_episodes=test.length, seed=test_seeds[0])
-    if test.kind == "blog":
-        tests = [BlogTest(env.make(), n_steps=test.length, seed=seed) for seed in test_seeds]
-        return lambda q_tables: np.array([t(q) for t, q in zip(tests, q_tables, strict=True)])
+    if test.kind == "blog":  # compiled, as BlogTest on the env seeded TEST_SEED + seed
+        return engine.BlogTestRuns(env, n_steps=test.length, seeds=test_seeds)
     return None
 
 

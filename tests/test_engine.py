@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from tabq.config import UPDATE_RULES, QLearningConfig
-from tabq.engine import EpisodeTest, held_out_returns, train_runs
+from tabq.engine import BlogTestRuns, EpisodeTest, held_out_returns, train_runs
 from tabq.envs import EnvConfig
-from tabq.evaluation import greedy_returns
+from tabq.evaluation import BlogTest, greedy_returns
 from tabq.learner import q_learning
 from tabq.pcg64 import advance, generator_states, next_uniform, store_generator_states
 from tabq.planning import exact_greedy_return, tabular_model
@@ -167,6 +167,24 @@ def test_held_out_returns_are_gymnasiums_own_episodes(name):
     compiled = held_out_returns(env_config, q_tables, n_episodes=6, seed=40)
     expected = [[greedy_returns(env, q, 1, seed=40 + j)[0] for j in range(6)] for q in q_tables]
     np.testing.assert_array_equal(compiled, expected)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["FrozenLake 4x4", "FrozenLake 4x4, time buckets", "Taxi, rainy", "Pendulum, the blog's bins"],
+)
+def test_the_compiled_blog_test_scores_as_blog_test_on_gymnasiums_env(name):
+    env_config = ENVS[name]
+    env = env_config.make()
+    rng = np.random.default_rng(1)
+    q_tables = rng.random((3, env.observation_space.n, env.action_space.n))
+    q_tables[1] = 0.0  # all ties: every step's choice is the random keys'
+    seeds = [5, 6, 7]
+    compiled = BlogTestRuns(env_config, n_steps=450, seeds=seeds)
+    scalar = [BlogTest(env_config.make(), n_steps=450, seed=seed) for seed in seeds]
+    for _ in range(3):  # each test continues the test env's random streams
+        expected = [test(q) for test, q in zip(scalar, q_tables, strict=True)]
+        np.testing.assert_array_equal(compiled(q_tables), expected)
 
 
 def test_the_episode_test_plays_new_episodes_each_call():
