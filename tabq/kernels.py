@@ -358,12 +358,12 @@ def train_steps(
             s = my_obs[env]
             if my_next[env] < 0:
                 explore = _below_epsilon(next_uniform(run_rng), step, schedule, bracket)
+                acting = q_table[s]
                 if rule == 3:
                     for a in range(n_actions):
                         acting_row[a] = q_table[s, a] + second[s, a]
-                    action = _epsilon_greedy(acting_row, run_rng, keys, explore, random_ties)
-                else:
-                    action = _epsilon_greedy(q_table[s], run_rng, keys, explore, random_ties)
+                    acting = acting_row
+                action = _epsilon_greedy(acting, run_rng, keys, explore, random_ties)
             else:
                 action, my_next[env] = my_next[env], -1
 
@@ -379,14 +379,11 @@ def train_steps(
             update_second = rule == 3 and next_uniform(run_rng) >= 0.5
             if rule == 0:
                 next_value = _max(q_table[next_obs])
-            elif update_second:
-                next_value = _double_q_value(
-                    second[next_obs], q_table[next_obs], run_rng, keys, random_ties
-                )
             elif rule == 3:
-                next_value = _double_q_value(
-                    q_table[next_obs], second[next_obs], run_rng, keys, random_ties
-                )
+                updated, evaluating = q_table[next_obs], second[next_obs]
+                if update_second:
+                    updated, evaluating = evaluating, updated
+                next_value = _double_q_value(updated, evaluating, run_rng, keys, random_ties)
             else:  # sarsa and expected-sarsa look at the policy of the next step
                 if rule == 2:
                     next_value = _expected_value(q_table[next_obs], _epsilon(step + 1, schedule))

@@ -120,7 +120,7 @@ def next_uniform(state) -> float:
     return float(output >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)  # a call: inlined at every site it doubled the compile time
 def advance(state, delta) -> None:
     """Skip ``delta`` uniforms of one generator state, in place (numpy's ``PCG64.advance``)."""
     zero = np.uint64(0)
