@@ -10,8 +10,9 @@ For each env, interleaved and repeated (the median is reported: the machine is s
   multiplied each step; a tqdm bar updated every step; its 1,000-step test every 5,000 steps;
   truncation treated as terminal);
 - tabq scalar: ``tabq.q_learning`` on the same gymnasium env (test off, no progress bar);
-- tabq compiled R=1: ``tabq.engine.train_runs``, one run (one core), 20x the steps;
-- tabq compiled R=2: two runs at once (two cores), 20x the steps each.
+- tabq compiled R=1: ``tabq.engine.train_runs``, one run (one core), 200x the steps (at
+  20x, 1M steps took 50 ms on FrozenLake and its fixed costs showed);
+- tabq compiled R=2: two runs at once (two cores), 200x the steps each.
 
 FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use the blog's
 discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
@@ -36,6 +37,8 @@ from tabq.wrappers import DiscreteActions, DiscretizeBox, gaussian_kernel_torque
 
 RUNS = (1, 2)
 """The numbers of runs (cores) at which the compiled engine is measured."""
+COMPILED_FACTOR = 200
+"""How many times the Python loops' steps a compiled run takes."""
 TORQUES = gaussian_kernel_torques(11, sigma=0.5)
 PENDULUM_LOW, PENDULUM_HIGH, PENDULUM_BINS = np.array([-1, -1, -8]), np.array([1, 1, 8]), 10
 
@@ -136,8 +139,8 @@ def loops(env_name: str, n_steps: int) -> dict:
         ),
     }
     compiled_config = tabq.QLearningConfig(
-        n_steps=20 * n_steps,
-        callback_freq=20 * n_steps,
+        n_steps=COMPILED_FACTOR * n_steps,
+        callback_freq=COMPILED_FACTOR * n_steps,
         epsilon=tabq.ExponentialDecay(1.0, 0.9999995, 0.05),
     )
     tabq.engine.train_runs(compiled_env, config, seeds=[0], progress=False)  # compile, or load
@@ -172,7 +175,7 @@ def main() -> None:
         "--steps",
         type=int,
         default=50_000,
-        help="steps of the Python loops (the compiled ones take 20x a run)",
+        help=f"steps of the Python loops (the compiled ones take {COMPILED_FACTOR}x a run)",
     )
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
