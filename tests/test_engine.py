@@ -157,13 +157,21 @@ def test_pcg64_states_round_trip_through_the_generators():
         assert generator.random() == copy.random()
 
 
+def tables_with_and_without_ties(env_config, n_tables):
+    """Random Q-tables for the env, table 1 all zeros (every step's choice is then the
+    random tie keys')."""
+    env = env_config.make()
+    q_tables = np.random.default_rng(0).random(
+        (n_tables, env.observation_space.n, env.action_space.n)
+    )
+    q_tables[1] = 0.0
+    return q_tables
+
+
 @pytest.mark.parametrize("name", ["FrozenLake 8x8", "Pendulum, angle bins", "Taxi, rainy"])
 def test_held_out_returns_are_gymnasiums_own_episodes(name):
     env_config = ENVS[name]
-    env = env_config.make()
-    rng = np.random.default_rng(0)
-    q_tables = rng.random((2, env.observation_space.n, env.action_space.n))
-    q_tables[1] = 0.0  # all ties: every step's choice is the random keys'
+    env, q_tables = env_config.make(), tables_with_and_without_ties(env_config, 2)
     compiled = held_out_returns(env_config, q_tables, n_episodes=6, seed=40)
     expected = [[greedy_returns(env, q, 1, seed=40 + j)[0] for j in range(6)] for q in q_tables]
     np.testing.assert_array_equal(compiled, expected)
@@ -175,10 +183,7 @@ def test_held_out_returns_are_gymnasiums_own_episodes(name):
 )
 def test_the_compiled_blog_test_scores_as_blog_test_on_gymnasiums_env(name):
     env_config = ENVS[name]
-    env = env_config.make()
-    rng = np.random.default_rng(1)
-    q_tables = rng.random((3, env.observation_space.n, env.action_space.n))
-    q_tables[1] = 0.0  # all ties: every step's choice is the random keys'
+    q_tables = tables_with_and_without_ties(env_config, 3)
     seeds = [5, 6, 7]
     compiled = BlogTestRuns(env_config, n_steps=450, seeds=seeds)
     scalar = [BlogTest(env_config.make(), n_steps=450, seed=seed) for seed in seeds]
