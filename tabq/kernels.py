@@ -82,19 +82,14 @@ _MAX_SPEED = 8.0
 
 
 @numba.njit(cache=True, inline="always")
-def _greedy(q_row, keys, first_key, random_ties):
-    """argmax of ``q_row``; among ties the action with the largest key ``keys[first_key +
-    a]`` (np.lexsort's choice, as :func:`tabq.greedy_action`), or the first tied action
-    without random ties (np.argmax's)."""
+def _greedy(q_row, keys):
+    """argmax of ``q_row``; among ties the action with the largest key ``keys[a]``
+    (np.lexsort's choice, as :func:`tabq.greedy_action`)."""
     best = 0
     for action in range(1, q_row.size):
         if q_row[action] > q_row[best]:
             best = action
-        elif (
-            random_ties
-            and q_row[action] == q_row[best]
-            and keys[first_key + action] >= keys[first_key + best]
-        ):
+        elif q_row[action] == q_row[best] and keys[action] >= keys[best]:
             best = action
     return best
 
@@ -127,7 +122,8 @@ def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties):
 
 @numba.njit(cache=True, inline="always")
 def _tied_argmax(q_row, random_ties):
-    """(the first maximizer of ``q_row``, whether random ties have a tie to break)."""
+    """(the first maximizer of ``q_row``, np.argmax's choice; whether random ties have a tie
+    to break)."""
     best, best_value, tied = 0, q_row[0], False
     for action in range(1, q_row.size):
         value = q_row[action]
@@ -149,7 +145,7 @@ def _greedy_drawing(q_row, rng, keys, random_ties):
         return best
     for k in range(q_row.size):
         keys[k] = next_uniform(rng)
-    return _greedy(q_row, keys, 0, True)
+    return _greedy(q_row, keys)
 
 
 @numba.njit(cache=True, inline="always")

@@ -186,16 +186,16 @@ def value_iteration(
     if horizon is not None:
         check_int("horizon", horizon, 1)
     q_table = np.zeros_like(model.expected_reward)
-    n_backups = max_iterations if horizon is None else horizon
-    for _ in range(n_backups):
+    if horizon is not None:
+        for _ in range(horizon):
+            q_table = bellman_backup(model, q_table.max(axis=1), gamma)
+        return q_table
+    for _ in range(max_iterations):
         new_q_table = bellman_backup(model, q_table.max(axis=1), gamma)
-        converged = np.max(np.abs(new_q_table - q_table)) <= tolerance
+        if np.max(np.abs(new_q_table - q_table)) <= tolerance:
+            return new_q_table
         q_table = new_q_table
-        if horizon is None and converged:
-            return q_table
-    if horizon is None:
-        raise ValueError(f"value iteration did not converge in {max_iterations} iterations")
-    return q_table
+    raise ValueError(f"value iteration did not converge in {max_iterations} iterations")
 
 
 def optimal_return(model: TabularModel, gamma: float = 1.0) -> float:
