@@ -39,7 +39,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 
-from tabq.pcg64 import advance, next_uniform
+from tabq.pcg64 import next_uniform, skip, skip_map
 
 __all__ = ["EnvModel", "RULE_CODES", "blog_test_steps", "greedy_episodes", "train_steps"]
 
@@ -114,10 +114,10 @@ def _expected_value(q_row, epsilon):
 
 
 @numba.njit(cache=True, inline="always")
-def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties):
+def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties, skip_keys):
     """Double Q-learning's value of s': ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the next
     ``n_actions`` uniforms of ``rng``."""
-    return q_evaluate_row[_greedy_drawing(q_update_row, rng, keys, random_ties)]
+    return q_evaluate_row[_greedy_drawing(q_update_row, rng, keys, random_ties, skip_keys)]
 
 
 @numba.njit(cache=True, inline="always")
@@ -135,31 +135,43 @@ def _tied_argmax(q_row, random_ties):
 
 
 @numba.njit(cache=True, inline="always")
-def _greedy_drawing(q_row, rng, keys, random_ties):
-    """:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys. They
-    are drawn only if there is a tie to break, else skipped (the generator ends in the same
-    state either way)."""
-    best, tied = _tied_argmax(q_row, random_ties)
-    if not tied:
-        advance(rng, q_row.size)
-        return best
+def _drawn_ties(q_row, rng, keys):
+    """:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys."""
     for k in range(q_row.size):
         keys[k] = next_uniform(rng)
     return _greedy(q_row, keys)
 
 
 @numba.njit(cache=True, inline="always")
-def _epsilon_greedy(q_row, rng, keys, explore, random_ties):
+def _greedy_drawing(q_row, rng, keys, random_ties, skip_keys):
+    """:func:`_greedy` on the next ``n_actions`` uniforms of ``rng``: they are drawn only if
+    there is a tie to break, else skipped by ``skip_keys`` (their :func:`skip_map`); the
+    generator ends in the same state either way."""
+    best, tied = _tied_argmax(q_row, random_ties)
+    if not tied:
+        skip(rng, skip_keys)
+        return best
+    return _drawn_ties(q_row, rng, keys)
+
+
+@numba.njit(cache=True, inline="always")
+def _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips):
     """ε-greedy on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning` reads its
     own: the caller drew the first and decided ``explore`` (it is below epsilon); a uniformly
     random action if so (the second uniform picks it), else :func:`_greedy` with the rest as
-    tie keys. Unread uniforms are skipped."""
+    tie keys. Unread uniforms are skipped: ``skips`` holds the skip maps of ``n_actions`` and
+    of ``n_actions + 1`` uniforms."""
+    skip_keys, skip_all = skips
     if explore:
         action = int(next_uniform(rng) * q_row.size)
-        advance(rng, q_row.size)
+        skip(rng, skip_keys)
         return action
-    advance(rng, 1)
-    return _greedy_drawing(q_row, rng, keys, random_ties)
+    best, tied = _tied_argmax(q_row, random_ties)
+    if not tied:
+        skip(rng, skip_all)
+        return best
+    next_uniform(rng)  # the random action's uniform, unread
+    return _drawn_ties(q_row, rng, keys)
 
 
 @numba.njit(cache=True, inline="always")
@@ -342,6 +354,7 @@ def train_steps(
         second = second_tables[run]
         count = n_ended[run]
         keys = np.empty(n_actions)  # tie keys, when there is a tie to break
+        skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
         acting_row = np.empty(n_actions)  # double-q acts on the sum of its two tables
         bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
         env = (first_step % envs_per_run) - 1  # step t is taken by env t mod E, counted
@@ -359,7 +372,7 @@ def train_steps(
                     for a in range(n_actions):
                         acting_row[a] = q_table[s, a] + second[s, a]
                     acting = acting_row
-                action = _epsilon_greedy(acting, run_rng, keys, explore, random_ties)
+                action = _epsilon_greedy(acting, run_rng, keys, explore, random_ties, skips)
             else:
                 action, my_next[env] = my_next[env], -1
 
@@ -379,7 +392,9 @@ def train_steps(
                 updated, evaluating = q_table[next_obs], second[next_obs]
                 if update_second:
                     updated, evaluating = evaluating, updated
-                next_value = _double_q_value(updated, evaluating, run_rng, keys, random_ties)
+                next_value = _double_q_value(
+                    updated, evaluating, run_rng, keys, random_ties, skips[0]
+                )
             else:  # sarsa and expected-sarsa look at the policy of the next step
                 if rule == 2:
                     next_value = _expected_value(q_table[next_obs], _epsilon(step + 1, schedule))
@@ -387,7 +402,9 @@ def train_steps(
                     next_value = 0.0  # no next action: none is drawn
                 else:
                     explore = _below_epsilon(next_uniform(run_rng), step + 1, schedule, bracket)
-                    chosen = _epsilon_greedy(q_table[next_obs], run_rng, keys, explore, random_ties)
+                    chosen = _epsilon_greedy(
+                        q_table[next_obs], run_rng, keys, explore, random_ties, skips
+                    )
                     next_value = q_table[next_obs, chosen]
                     if not truncated:
                         my_next[env] = chosen
@@ -434,10 +451,11 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
         state_index = np.zeros(1, dtype=np.int64)
         state_real = np.zeros(3)
         keys = np.empty(n_actions)
+        skip_keys = skip_map(tie_rng, n_actions)
         obs = _with_time(model, _reset(model, env_rng, state_index, 0, state_real), 0)
         total, elapsed = 0.0, 0
         while True:
-            action = _greedy_drawing(q_tables[run, obs], tie_rng, keys, True)
+            action = _greedy_drawing(q_tables[run, obs], tie_rng, keys, True, skip_keys)
             raw_next, reward, terminated = _step(model, env_rng, state_index, 0, state_real, action)
             elapsed += 1
             total += reward
@@ -458,9 +476,10 @@ def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real
     for run in numba.prange(n_runs):
         env_rng, tie_rng, real = env_rngs[run], tie_rngs[run], state_real[run]
         keys = np.empty(n_actions)
+        skip_keys = skip_map(tie_rng, n_actions)
         current, total, elapsed, count = obs[run], 0.0, 0, 0
         for _ in range(n_steps):
-            action = _greedy_drawing(q_tables[run, current], tie_rng, keys, True)
+            action = _greedy_drawing(q_tables[run, current], tie_rng, keys, True, skip_keys)
             raw_next, reward, terminated = _step(model, env_rng, state_index, run, real, action)
             elapsed += 1
             total += reward

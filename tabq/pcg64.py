@@ -13,10 +13,11 @@ so that ``uniform`` is the number ``Generator.random()`` would have returned, bi
 The 128-bit arithmetic is LLVM's own ``i128`` (two or three machine multiplies).
 
 **Skipping ahead.** The loop often has no use for some of the uniforms it must consume to stay
-in step with the scalar loop (the tie keys of a state without ties). :func:`advance` skips
-``delta`` of them at the cost of one affine step per set bit of ``delta``, as numpy's
-``PCG64.advance`` does: ``delta`` steps of ``x -> M x + c`` are ``x -> M^delta x + c (1 + M +
-... + M^(delta-1))``, and the pairs for ``delta = 2^k`` are tabulated.
+in step with the scalar loop (the tie keys of a state without ties). ``delta`` steps of ``x ->
+M x + c`` are one affine map ``x -> M^delta x + c (1 + M + ... + M^(delta-1))``:
+:func:`skip_map` composes it from tabulated pairs for ``delta = 2^k``, one per set bit of
+``delta``, as numpy's ``PCG64.advance`` does, and :func:`skip` applies it in one step, so a
+loop that skips the same count again and again computes its map once.
 
 >>> generator = np.random.default_rng(7)
 >>> states = generator_states([generator])
@@ -39,7 +40,14 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["advance", "generator_states", "next_uniform", "store_generator_states"]
+__all__ = [
+    "advance",
+    "generator_states",
+    "next_uniform",
+    "skip",
+    "skip_map",
+    "store_generator_states",
+]
 
 _MULTIPLIER = 0x2360ED051FC65DA44385DF649FCCF645
 _WORD = 1 << 64
@@ -120,15 +128,32 @@ def next_uniform(state) -> float:
     return float(output >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@numba.njit(cache=True)  # a call: inlined at every site it doubled the compile time
-def advance(state, delta) -> None:
-    """Skip ``delta`` uniforms of one generator state, in place (numpy's ``PCG64.advance``)."""
-    zero = np.uint64(0)
+@numba.njit(cache=True)
+def skip_map(state, delta) -> np.ndarray:
+    """The affine map ``x -> A x + B`` (mod 2^128) that skips ``delta`` uniforms of the
+    generator ``state`` (its increment folded into ``B``), as four uint64: A's high and low
+    word, B's. It composes one tabulated jump per set bit of ``delta``, as numpy's
+    ``PCG64.advance`` does; :func:`skip` then applies it in one step."""
+    zero, one = np.uint64(0), np.uint64(1)
+    a_high, a_low, b_high, b_low = zero, one, zero, zero
     for k in range(64):
         if delta >> k == 0:
             break
         if delta >> k & 1:
             jump = _JUMPS[k]  # x -> jump_multiplier x + increment * jump_increment_factor
             add_high, add_low = _affine_128(state[2], state[3], jump[2], jump[3], zero, zero)
-            high, low = _affine_128(state[0], state[1], jump[0], jump[1], add_high, add_low)
-            state[0], state[1] = high, low
+            a_high, a_low = _affine_128(a_high, a_low, jump[0], jump[1], zero, zero)
+            b_high, b_low = _affine_128(b_high, b_low, jump[0], jump[1], add_high, add_low)
+    return np.array([a_high, a_low, b_high, b_low])
+
+
+@numba.njit(cache=True, inline="always")
+def skip(state, map_) -> None:
+    """Apply a :func:`skip_map` of this generator to its state, in place."""
+    state[0], state[1] = _affine_128(state[0], state[1], map_[0], map_[1], map_[2], map_[3])
+
+
+@numba.njit(cache=True)
+def advance(state, delta) -> None:
+    """Skip ``delta`` uniforms of one generator state, in place (numpy's ``PCG64.advance``)."""
+    skip(state, skip_map(state, delta))
