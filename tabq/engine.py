@@ -234,7 +234,7 @@ def train_runs(
     env_rngs = generator_states([g for seed in seeds for g in env_generators(seed, n_envs)])
     obs = np.zeros(n_runs * n_envs, dtype=np.int64)
     state_index = np.zeros(n_runs * n_envs, dtype=np.int64)
-    state_real = np.zeros((n_runs * n_envs, 3))  # the pendulum's theta, theta_dot, sin(theta)
+    state_real = np.zeros((n_runs * n_envs, kernels.PENDULUM_STATE_SIZE))
     elapsed = np.zeros(n_runs * n_envs, dtype=np.int64)
     episode_return = np.zeros(n_runs * n_envs)
     episode_length = np.zeros(n_runs * n_envs, dtype=np.int64)
@@ -384,7 +384,7 @@ class BlogTestRuns:
         self._env_rngs = generator_states([np.random.default_rng(seed) for seed in seeds])
         self._tie_rngs = self._env_rngs.copy()
         self._state_index = np.zeros(len(seeds), dtype=np.int64)
-        self._state_real = np.zeros((len(seeds), 3))
+        self._state_real = np.zeros((len(seeds), kernels.PENDULUM_STATE_SIZE))
         self._obs = np.zeros(len(seeds), dtype=np.int64)
         kernels.reset_envs(
             self._model, self._env_rngs, self._state_index, self._state_real, self._obs

@@ -38,10 +38,19 @@ from collections import namedtuple
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import intrinsic
 
 from tabq.pcg64 import next_uniform, skip, skip_map
 
-__all__ = ["EnvModel", "RULE_CODES", "blog_test_steps", "greedy_episodes", "train_steps"]
+__all__ = [
+    "PENDULUM_STATE_SIZE",
+    "EnvModel",
+    "RULE_CODES",
+    "blog_test_steps",
+    "greedy_episodes",
+    "train_steps",
+]
 
 RULE_CODES = {"q-learning": 0, "sarsa": 1, "expected-sarsa": 2, "double-q": 3}
 """The compiled loop's code for each ``QLearningConfig.update_rule``."""
@@ -71,7 +80,7 @@ EnvModel = namedtuple(
         "bins_strides",  # (D,) int64
         "torque_costs",  # (A,) float64: each torque's 0.001 u^2, in gymnasium's float32
         "torque_accelerations",  # (A,) float64: its 3 / (m l^2) u, in float32 too
-        "two",  # float64 2.0, held as data (see _step)
+        "two",  # float64 2.0, held as data (see _square)
     ],
 )
 """Everything the compiled loop needs to step one kind of env, read off the gymnasium env
@@ -184,28 +193,106 @@ def _categorical(cumulative, n_outcomes, u):
     return below if below < n_outcomes else 0
 
 
+PENDULUM_STATE_SIZE = 4
+"""A pendulum's ``state_real``: theta, theta_dot, and of theta its float64 sine (the next
+step's dynamics read it) and ``normalize(theta)`` (the next step's cost reads it)."""
+
+_ANGLE_SLACK = 1e-5
+"""A bound on ``|atan2f(float32 sin theta, float32 cos theta) - normalize(theta)|`` away from
++-pi (the float32 roundings and atan2f's error come to under 1e-6)."""
+
+
+@intrinsic
+def _fused_multiply_add(typing_context, x, y, z):
+    """``x * y + z`` with a single rounding (LLVM's fma)."""
+    signature = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return signature, codegen
+
+
+@numba.njit(cache=True, inline="always")
+def _square(x, two):
+    """``x ** 2`` as numpy computes it for a float64 scalar: libm's ``pow(x, 2)``, which is not
+    always ``x * x``. glibc's pow is within 0.54 ulp of the exact square, so it returns the
+    correctly rounded ``x * x`` unless the exact square lies within 0.04 ulp of a rounding
+    midpoint. The residual ``x^2 - x * x`` is exact with an fma: when it is under 0.4 ulp
+    (``x * x + 1.25 residual`` rounds back to ``x * x``), the square is ``x * x``; else (about
+    a fifth of the time) pow decides. ``two`` is 2.0 held as data, so that the compiler keeps
+    the pow call instead of turning it into ``x * x``."""
+    product = x * x
+    residual = _fused_multiply_add(x, x, -product)
+    if product > 1e-270 and product + 1.25 * residual == product:  # (a normal residual)
+        return product
+    return x**two
+
+
+@numba.njit(cache=True, inline="always")
+def _normalize(theta):
+    """Pendulum's ``angle_normalize``, ``((theta + pi) % (2 pi)) - pi`` with numpy's float
+    ``%`` (fmod, then plus 2 pi for a negative remainder). For ``theta + pi`` in [-2 pi, 4 pi)
+    (every step of an episode that has not spun round twice) fmod's exact remainder is one
+    exact subtraction of 2 pi, or none, so the call is skipped."""
+    shifted = theta + np.pi
+    two_pi = 2 * np.pi
+    if 0.0 <= shifted < two_pi:
+        remainder = shifted
+    elif two_pi <= shifted < 2 * two_pi:
+        remainder = shifted - two_pi  # exact (Sterbenz), as fmod's
+    elif -two_pi < shifted < 0.0:
+        remainder = shifted + two_pi  # fmod gives shifted itself, then numpy adds 2 pi
+    else:
+        remainder = shifted % two_pi
+    return remainder - np.pi
+
+
+@numba.njit(cache=True, inline="always")
+def _bin(model, d, x):
+    """Bin of ``x`` along dimension ``d`` (``tabq.wrappers.bin_indices``): clip to the box,
+    then ``floor((x - low) * bins / (high - low))``, the top edge in the last bin. It never
+    decreases as ``x`` grows."""
+    low, high = model.bins_low[d], model.bins_high[d]
+    position = np.floor((min(max(x, low), high) - low) * model.bins_scale[d])
+    return np.int64(min(position, model.bins_last[d]))
+
+
+@numba.njit(cache=True, inline="always")
+def _angle_bin(model, state_real):
+    """Bin of the angle feature ``float32(atan2f(float32 sin, float32 cos))`` of the state's
+    theta. That feature lies within ``_ANGLE_SLACK`` of ``normalize(theta)``, and the bin
+    never decreases with its argument, so when the bins of both ends of that interval agree
+    (away from +-pi) the bin is theirs; else (one step in thousands) atan2f decides."""
+    normalized = state_real[3]
+    if abs(normalized) < np.pi - _ANGLE_SLACK:
+        low = _bin(model, 0, normalized - _ANGLE_SLACK)
+        if low == _bin(model, 0, normalized + _ANGLE_SLACK):
+            return low
+    sin, cos = np.float32(state_real[2]), np.float32(np.cos(state_real[0]))
+    return _bin(model, 0, np.float64(np.float32(np.arctan2(sin, cos))))
+
+
 @numba.njit(cache=True, inline="always")
 def _pendulum_obs(model, state_real):
-    """Pendulum's float32 observation of ``state_real = (theta, theta_dot, sin(theta))``,
-    through the wrappers, as a flat bin index; it stores the float64 ``sin(theta)`` that the
-    next step's dynamics need."""
-    theta, theta_dot = state_real[0], state_real[1]
+    """Pendulum's float32 observation of ``state_real`` (see ``PENDULUM_STATE_SIZE``), through
+    the wrappers, as a flat bin index; it first stores the sine and normalized angle of the
+    state's theta, which the next step needs."""
+    theta = state_real[0]
     state_real[2] = np.sin(theta)
-    cos = np.float32(np.cos(theta))
-    sin = np.float32(state_real[2])
-    velocity = np.float32(theta_dot)
-    if model.angle_features:
-        # (angle, velocity); the third entry is never read (two bins), it keeps both branches
-        # a 3-tuple of one type for the compiler
-        features = (np.float32(np.arctan2(sin, cos)), velocity, velocity)
-    else:
-        features = (cos, sin, velocity)
-    index = 0
-    for d in range(model.bins_low.size):
-        x = min(max(np.float64(features[d]), model.bins_low[d]), model.bins_high[d])
-        bin_index = min(np.floor((x - model.bins_low[d]) * model.bins_scale[d]), model.bins_last[d])
-        index += np.int64(bin_index) * model.bins_strides[d]
-    return index
+    state_real[3] = _normalize(theta)
+    velocity = np.float64(np.float32(state_real[1]))
+    if model.angle_features:  # (angle, velocity)
+        return (
+            _angle_bin(model, state_real) * model.bins_strides[0]
+            + _bin(model, 1, velocity) * model.bins_strides[1]
+        )
+    cos, sin = np.float32(np.cos(theta)), np.float32(state_real[2])
+    return (
+        _bin(model, 0, np.float64(cos)) * model.bins_strides[0]
+        + _bin(model, 1, np.float64(sin)) * model.bins_strides[1]
+        + _bin(model, 2, velocity) * model.bins_strides[2]
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -244,11 +331,12 @@ def _step(model, env_rng, state_index, env, state_real, action):
     """
     if model.is_pendulum:
         theta, theta_dot = state_real[0], state_real[1]
-        normalized = ((theta + np.pi) % (2 * np.pi)) - np.pi
-        # numpy squares by calling libm's pow, which is not always x * x; a constant 2 would
-        # let the compiler turn pow into x * x, the exponent held as data keeps the call.
-        two = model.two
-        costs = normalized**two + 0.1 * theta_dot**two + model.torque_costs[action]
+        normalized = state_real[3]
+        costs = (
+            _square(normalized, model.two)
+            + 0.1 * _square(theta_dot, model.two)
+            + model.torque_costs[action]
+        )
         acceleration = model.gravity_term * state_real[2] + model.torque_accelerations[action]
         new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
         state_real[0] = theta + new_theta_dot * _DT
@@ -449,7 +537,7 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
         run, episode = pair // n_episodes, pair % n_episodes
         env_rng, tie_rng = env_rngs[run, episode], tie_rngs[run, episode]
         state_index = np.zeros(1, dtype=np.int64)
-        state_real = np.zeros(3)
+        state_real = np.zeros(PENDULUM_STATE_SIZE)
         keys = np.empty(n_actions)
         skip_keys = skip_map(tie_rng, n_actions)
         obs = _with_time(model, _reset(model, env_rng, state_index, 0, state_real), 0)

@@ -5,9 +5,11 @@ import dataclasses
 import numba
 import numpy as np
 import pytest
+from gymnasium.envs.classic_control.pendulum import angle_normalize as gymnasium_angle_normalize
 
+from tabq import kernels
 from tabq.config import UPDATE_RULES, QLearningConfig
-from tabq.engine import BlogTestRuns, EpisodeTest, held_out_returns, train_runs
+from tabq.engine import BlogTestRuns, EpisodeTest, env_model, held_out_returns, train_runs
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, greedy_returns
 from tabq.learner import q_learning
@@ -16,6 +18,7 @@ from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, with_learning
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
+from tabq.wrappers import angle_features, bin_indices
 
 
 @numba.njit
@@ -26,6 +29,26 @@ def skip_uniforms(states, delta):
 @numba.njit
 def draw_uniform(states):
     return next_uniform(states[0])
+
+
+@numba.njit
+def compiled_squares(values, two):
+    return np.array([kernels._square(x, two) for x in values])
+
+
+@numba.njit
+def compiled_normalized(thetas):
+    return np.array([kernels._normalize(theta) for theta in thetas])
+
+
+@numba.njit
+def compiled_observations(model, thetas, theta_dots):
+    state_real = np.zeros(kernels.PENDULUM_STATE_SIZE)
+    observations = np.empty(thetas.size, dtype=np.int64)
+    for k in range(thetas.size):
+        state_real[0], state_real[1] = thetas[k], theta_dots[k]
+        observations[k] = kernels._pendulum_obs(model, state_real)
+    return observations
 
 
 FAST_DECAY = ExponentialDecay(1.0, 0.9995, 0.1)
@@ -144,6 +167,52 @@ def test_pcg64_advance_skips_as_numpys_own(delta):
     expected = np.random.default_rng(3)
     expected.bit_generator.advance(delta)
     assert [draw_uniform(states) for _ in range(3)] == expected.random(3).tolist()
+
+
+def test_the_compiled_square_is_numpys_scalar_square_bit_for_bit():
+    generator = np.random.default_rng(0)
+    values = np.concatenate(
+        [generator.uniform(-np.pi, np.pi, 10**6), generator.uniform(-8, 8, 10**6), [0.0, -0.0]]
+    )
+    squares = compiled_squares(values, 2.0)  # 2.0 as data, as env_model holds it
+    expected = np.array([np.float64(x) ** 2 for x in values])
+    assert (values * values != expected).sum() > 100  # x * x alone would not do
+    np.testing.assert_array_equal(squares, expected)
+
+
+def test_the_compiled_angle_normalize_is_pendulums_own():
+    generator = np.random.default_rng(1)
+    multiples = np.arange(-9, 10) * np.pi
+    thetas = np.concatenate(
+        [
+            generator.uniform(-40, 40, 10**5),
+            multiples,
+            np.nextafter(multiples, np.inf),
+            np.nextafter(multiples, -np.inf),
+        ]
+    )
+    expected = [gymnasium_angle_normalize(np.float64(theta)) for theta in thetas]
+    np.testing.assert_array_equal(compiled_normalized(thetas), expected)
+
+
+@pytest.mark.parametrize("angle_bins", [41, 71])
+def test_the_compiled_pendulum_observation_is_the_wrappers_own_at_the_bin_edges(angle_bins):
+    env_config = dataclasses.replace(get_preset("pendulum").env, bins=(angle_bins, 11))
+    model = env_model(env_config)
+    box_bins = env_config.make().get_wrapper_attr("box_bins")
+    edges = box_bins.low[0] + np.arange(angle_bins + 1) / box_bins._scale[0]
+    offsets = np.array([-1e-5, -1e-6, -1e-7, -1e-9, 0.0, 1e-9, 1e-7, 1e-6, 1e-5])
+    near_edges = (edges[:, None] + offsets).ravel()
+    generator = np.random.default_rng(2)
+    angles = np.concatenate([near_edges, generator.uniform(-np.pi, np.pi, 10**5)])
+    turns = generator.integers(-3, 4, angles.size)
+    thetas = angles + 2 * np.pi * turns
+    theta_dots = generator.uniform(-8, 8, thetas.size)
+    gymnasium_obs = np.stack([np.cos(thetas), np.sin(thetas), theta_dots], axis=1).astype(
+        np.float32
+    )
+    expected = bin_indices(angle_features(gymnasium_obs), box_bins)
+    np.testing.assert_array_equal(compiled_observations(model, thetas, theta_dots), expected)
 
 
 def test_pcg64_states_round_trip_through_the_generators():
