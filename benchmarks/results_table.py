@@ -78,7 +78,7 @@ def throughput_rows(n_steps: int, n_repeats: int) -> list[str]:
             label = {"frozenlake": "frozenlake8x8"}.get(env_name, env_name)
             rows.append(
                 f"| {label} | {loop} | {rate:,.0f} | {rate / median['blog']:.1f} | "
-                f"{median['bare env.step'] / rate:.2f} |"
+                f"{median['bare env.step'] / rate:.3g} |"
             )
     return rows
 

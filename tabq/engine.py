@@ -47,7 +47,7 @@ CHUNK_ENTRIES = 1 << 21
 that many entries)."""
 
 
-def env_model(env_config: EnvConfig) -> kernels.EnvModel:
+def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumModel:
     """The arrays the compiled loop steps, read off the gymnasium env ``env_config`` builds
     (its transition table, its constants, its wrappers), so that both agree by construction.
 
@@ -57,68 +57,44 @@ def env_model(env_config: EnvConfig) -> kernels.EnvModel:
     """
     env = env_config.make()
     n_states, n_actions = check_discrete_env(env)
-    limit = time_limit(env)
-    none_3d, none_1d = np.zeros((1, 1, 1)), np.zeros(1)
-    tabular = {
-        "cumulative": none_3d,
-        "n_outcomes": np.zeros((1, 1), dtype=np.int64),
-        "next_states": none_3d.astype(np.int64),
-        "rewards": none_3d,
-        "terminated": none_3d.astype(bool),
-        "initial_cumulative": none_1d,
+    common = {
+        "n_states": n_states,
+        "n_actions": n_actions,
+        "max_episode_steps": int(time_limit(env)),
+        "time_buckets": int(env_config.time_buckets or 0),
     }
-    pendulum = {
-        "gravity_term": 0.0,
-        "angle_features": False,
-        "bins_low": none_1d,
-        "bins_high": none_1d,
-        "bins_scale": none_1d,
-        "bins_last": none_1d.astype(np.int64),
-        "bins_strides": none_1d.astype(np.int64),
-        "torque_costs": none_1d,
-        "torque_accelerations": none_1d,
-    }
-    is_pendulum = env_config.id == "Pendulum-v1"
-    if is_pendulum:
+    if env_config.id == "Pendulum-v1":
         bins = _wrapper(env, DiscretizeBox).box_bins
         unwrapped = env.unwrapped
         # each torque's terms of PendulumEnv.step, in its own numpy operations (float32)
         torques = _wrapper(env, DiscreteActions).action_table[:, :1]
         clipped = [np.clip(u, -unwrapped.max_torque, unwrapped.max_torque)[0] for u in torques]
-        pendulum = {
-            "gravity_term": float(3 * unwrapped.g / (2 * unwrapped.l)),
-            "torque_costs": np.array([0.001 * (u**2) for u in clipped], dtype=np.float64),
-            "torque_accelerations": np.array(
+        return kernels.PendulumModel(
+            **common,
+            gravity_term=float(3 * unwrapped.g / (2 * unwrapped.l)),
+            angle_features=env_config.angle_features,
+            bins_low=bins.low,
+            bins_high=bins.high,
+            bins_scale=bins._scale,
+            bins_last=bins._last.astype(np.int64),
+            bins_strides=bins._strides,
+            torque_costs=np.array([0.001 * (u**2) for u in clipped], dtype=np.float64),
+            torque_accelerations=np.array(
                 [3.0 / (unwrapped.m * unwrapped.l**2) * u for u in clipped], dtype=np.float64
             ),
-            "angle_features": env_config.angle_features,
-            "bins_low": bins.low,
-            "bins_high": bins.high,
-            "bins_scale": bins._scale,
-            "bins_last": bins._last.astype(np.int64),
-            "bins_strides": bins._strides,
-        }
-    else:
-        if env_config.kwargs.get("fickle_passenger"):
-            raise ValueError("the compiled engine does not step Taxi's fickle passenger")
-        arrays = transition_arrays(env)
-        tabular = {
-            "cumulative": np.cumsum(arrays.probabilities, axis=-1),
-            "n_outcomes": arrays.n_outcomes,
-            "next_states": arrays.next_states,
-            "rewards": arrays.rewards,
-            "terminated": arrays.terminated,
-            "initial_cumulative": np.cumsum(env.unwrapped.initial_state_distrib),
-        }
-    return kernels.EnvModel(
-        two=2.0,
-        is_pendulum=is_pendulum,
-        n_states=n_states,
-        n_actions=n_actions,
-        max_episode_steps=int(limit),
-        time_buckets=int(env_config.time_buckets or 0),
-        **tabular,
-        **pendulum,
+            two=2.0,
+        )
+    if env_config.kwargs.get("fickle_passenger"):
+        raise ValueError("the compiled engine does not step Taxi's fickle passenger")
+    arrays = transition_arrays(env)
+    return kernels.TableModel(
+        **common,
+        cumulative=np.cumsum(arrays.probabilities, axis=-1),
+        n_outcomes=arrays.n_outcomes,
+        next_states=arrays.next_states,
+        rewards=arrays.rewards,
+        terminated=arrays.terminated,
+        initial_cumulative=np.cumsum(env.unwrapped.initial_state_distrib),
     )
 
 
@@ -402,6 +378,9 @@ class BlogTestRuns:
             self._tie_rngs, self._state_index, self._state_real, self._obs, self.n_steps,
             finished, n_finished,
         )  # fmt: skip
+        kernels.reset_envs(  # the next test starts a new episode
+            self._model, self._env_rngs, self._state_index, self._state_real, self._obs
+        )
         # as BlogTest: the mean of the finished episodes' returns, NaN if none finished
         rows = zip(finished, n_finished, strict=True)
         return np.array([np.mean(row[:count]) if count else np.nan for row, count in rows])

@@ -39,14 +39,15 @@ from collections import namedtuple
 import numba
 import numpy as np
 from numba import types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 from tabq.pcg64 import next_uniform, skip, skip_map
 
 __all__ = [
     "PENDULUM_STATE_SIZE",
-    "EnvModel",
     "RULE_CODES",
+    "PendulumModel",
+    "TableModel",
     "blog_test_steps",
     "greedy_episodes",
     "train_steps",
@@ -55,22 +56,34 @@ __all__ = [
 RULE_CODES = {"q-learning": 0, "sarsa": 1, "expected-sarsa": 2, "double-q": 3}
 """The compiled loop's code for each ``QLearningConfig.update_rule``."""
 
-EnvModel = namedtuple(
-    "EnvModel",
+_COMMON_FIELDS = [
+    "n_states",  # int: the observed states, time buckets included
+    "n_actions",  # int
+    "max_episode_steps",  # int: the time limit
+    "time_buckets",  # int: 0 for none, else obs * time_buckets + bucket
+]
+
+TableModel = namedtuple(
+    "TableModel",
     [
-        "is_pendulum",  # bool: Pendulum-v1 from its equations, else a toy-text table
-        "n_states",  # int: the observed states, time buckets included
-        "n_actions",  # int
-        "max_episode_steps",  # int: the time limit
-        "time_buckets",  # int: 0 for none, else obs * time_buckets + bucket
-        # toy-text: outcome k of (s, a), its cumulative probability; the first state's
+        *_COMMON_FIELDS,
+        # outcome k of (s, a), its cumulative probability; the first state's
         "cumulative",  # (S, A, K) float64
         "n_outcomes",  # (S, A) int64
         "next_states",  # (S, A, K) int64
         "rewards",  # (S, A, K) float64
         "terminated",  # (S, A, K) bool
         "initial_cumulative",  # (S,) float64
-        # Pendulum: gymnasium's constants, the wrappers
+    ],
+)
+"""A toy-text env as the compiled loop steps it: its transition table ``P`` as arrays, read
+off the gymnasium env by :func:`tabq.engine.env_model`."""
+
+PendulumModel = namedtuple(
+    "PendulumModel",
+    [
+        *_COMMON_FIELDS,
+        # gymnasium's constants, the wrappers
         "gravity_term",  # float64: 3 g / (2 l)
         "angle_features",  # bool
         "bins_low",  # (D,) float64
@@ -83,8 +96,12 @@ EnvModel = namedtuple(
         "two",  # float64 2.0, held as data (see _square)
     ],
 )
-"""Everything the compiled loop needs to step one kind of env, read off the gymnasium env
-by :func:`tabq.engine.env_model`."""
+"""Pendulum-v1 and its wrappers as the compiled loop steps them, read off the gymnasium env
+by :func:`tabq.engine.env_model`.
+
+Each kind of model compiles its own loop: :func:`_reset` and :func:`_step` choose their code
+by the model's type, so that a toy-text loop holds no pendulum code (with both in one loop
+the toy-text steps took 44% longer: 65.8 against 45.7 ns)."""
 
 _DT = 0.05  # Pendulum-v1's time step and maximal speed
 _MAX_SPEED = 8.0
@@ -303,23 +320,58 @@ def _with_time(model, obs, elapsed):
     return obs * model.time_buckets + bucket
 
 
-@numba.njit(cache=True, inline="always")
-def _reset(model, env_rng, state_index, env, state_real):
-    """Start env ``env``'s new episode (a toy-text env's state is ``state_index[env]``, the
-    pendulum's ``state_real``); returns its first (raw) observation."""
-    if model.is_pendulum:
-        state_real[0] = -np.pi + 2.0 * np.pi * next_uniform(env_rng)
-        state_real[1] = -1.0 + 2.0 * next_uniform(env_rng)
-        return _pendulum_obs(model, state_real)
-    u = next_uniform(env_rng)
-    state_index[env] = _categorical(model.initial_cumulative, model.initial_cumulative.size, u)
+def _table_reset(model, env_rng, state_index, env, state_real):
+    state_index[env] = _categorical(
+        model.initial_cumulative, model.initial_cumulative.size, next_uniform(env_rng)
+    )
     return state_index[env]
 
 
-@numba.njit(cache=True, inline="always")
+def _pendulum_reset(model, env_rng, state_index, env, state_real):
+    state_real[0] = -np.pi + 2.0 * np.pi * next_uniform(env_rng)
+    state_real[1] = -1.0 + 2.0 * next_uniform(env_rng)
+    return _pendulum_obs(model, state_real)
+
+
+def _reset(model, env_rng, state_index, env, state_real):
+    """Start env ``env``'s new episode (a toy-text env's state is ``state_index[env]``, the
+    pendulum's ``state_real``); returns its first (raw) observation. Compiled only: a
+    :class:`TableModel` runs ``_table_reset``, a :class:`PendulumModel` ``_pendulum_reset``."""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_reset, inline="always")
+def _reset_for(model, env_rng, state_index, env, state_real):
+    return _pendulum_reset if model.instance_class is PendulumModel else _table_reset
+
+
+def _table_step(model, env_rng, state_index, env, state_real, action):
+    s = state_index[env]
+    k = _categorical(
+        model.cumulative[s, action], model.n_outcomes[s, action], next_uniform(env_rng)
+    )
+    state_index[env] = model.next_states[s, action, k]
+    return state_index[env], model.rewards[s, action, k], model.terminated[s, action, k]
+
+
+def _pendulum_step(model, env_rng, state_index, env, state_real, action):
+    theta, theta_dot = state_real[0], state_real[1]
+    costs = (
+        _square(state_real[3], model.two)  # normalize(theta)^2
+        + 0.1 * _square(theta_dot, model.two)
+        + model.torque_costs[action]
+    )
+    acceleration = model.gravity_term * state_real[2] + model.torque_accelerations[action]
+    new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
+    state_real[0] = theta + new_theta_dot * _DT
+    state_real[1] = new_theta_dot
+    return _pendulum_obs(model, state_real), -costs, False
+
+
 def _step(model, env_rng, state_index, env, state_real, action):
     """One step of env ``env`` in place (its state as in :func:`_reset`); returns (raw next
-    observation, reward, terminated).
+    observation, reward, terminated). Compiled only, ``_table_step`` or ``_pendulum_step`` by
+    the model's type.
 
     A toy-text env samples outcome k of ``P[s][a]`` with one uniform (see
     :func:`_categorical`). Pendulum-v1 is gymnasium's ``PendulumEnv.step``::
@@ -329,25 +381,12 @@ def _step(model, env_rng, state_index, env, state_real, action):
         theta_dot' = clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l^2) u) dt, -8, 8)
         theta'     = theta + theta_dot' dt
     """
-    if model.is_pendulum:
-        theta, theta_dot = state_real[0], state_real[1]
-        normalized = state_real[3]
-        costs = (
-            _square(normalized, model.two)
-            + 0.1 * _square(theta_dot, model.two)
-            + model.torque_costs[action]
-        )
-        acceleration = model.gravity_term * state_real[2] + model.torque_accelerations[action]
-        new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
-        state_real[0] = theta + new_theta_dot * _DT
-        state_real[1] = new_theta_dot
-        return _pendulum_obs(model, state_real), -costs, False
-    s = state_index[env]
-    k = _categorical(
-        model.cumulative[s, action], model.n_outcomes[s, action], next_uniform(env_rng)
-    )
-    state_index[env] = model.next_states[s, action, k]
-    return state_index[env], model.rewards[s, action, k], model.terminated[s, action, k]
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_step, inline="always")
+def _step_for(model, env_rng, state_index, env, state_real, action):
+    return _pendulum_step if model.instance_class is PendulumModel else _table_step
 
 
 @numba.njit(cache=True, inline="always")
@@ -559,7 +598,8 @@ def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real
     """The blog's test of each table ``r`` on its own test env ``r`` (generators
     ``env_rngs[r]``, ``tie_rngs[r]``), in parallel: ``n_steps`` greedy steps from ``obs[r]``,
     the return of each episode that finishes written to ``finished_returns[r]`` (their number
-    to ``n_finished[r]``), then a reset, so that the next test starts a new episode."""
+    to ``n_finished[r]``). The caller then resets the envs (:func:`reset_envs`), so that the
+    next test starts a new episode."""
     n_runs, n_actions = q_tables.shape[0], q_tables.shape[2]
     for run in numba.prange(n_runs):
         env_rng, tie_rng, real = env_rngs[run], tie_rngs[run], state_real[run]
@@ -577,7 +617,6 @@ def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real
                 total, elapsed = 0.0, 0
                 raw_next = _reset(model, env_rng, state_index, run, real)
             current = _with_time(model, raw_next, elapsed)
-        obs[run] = _with_time(model, _reset(model, env_rng, state_index, run, real), 0)
         n_finished[run] = count
 
 
