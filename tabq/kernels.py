@@ -129,7 +129,7 @@ def _max(q_row):
     return best
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)  # a call: one rule reads it
 def _expected_value(q_row, epsilon):
     """Expected SARSA's value of s', ``(1 - eps) max_a Q(s', a) + eps mean_a Q(s', a)``, the
     mean summed left to right (as :func:`tabq.learner.expected_sarsa_value`)."""
@@ -139,7 +139,7 @@ def _expected_value(q_row, epsilon):
     return (1.0 - epsilon) * _max(q_row) + epsilon * (total / q_row.size)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)  # a call: one rule reads it
 def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties, skip_keys):
     """Double Q-learning's value of s': ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the next
     ``n_actions`` uniforms of ``rng``."""
@@ -160,7 +160,7 @@ def _tied_argmax(q_row, random_ties):
     return best, tied and random_ties
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)  # a call: it runs only on ties
 def _drawn_ties(q_row, rng, keys):
     """:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys."""
     for k in range(q_row.size):
@@ -340,7 +340,7 @@ def _reset(model, env_rng, state_index, env, state_real):
     raise NotImplementedError("compiled code only")
 
 
-@overload(_reset, inline="always")
+@overload(_reset)  # a call: an episode starts once in many steps
 def _reset_for(model, env_rng, state_index, env, state_real):
     return _pendulum_reset if model.instance_class is PendulumModel else _table_reset
 
