@@ -233,15 +233,16 @@ def _fused_multiply_add(typing_context, x, y, z):
 @numba.njit(cache=True, inline="always")
 def _square(x, two):
     """``x ** 2`` as numpy computes it for a float64 scalar: libm's ``pow(x, 2)``, which is not
-    always ``x * x``. glibc's pow is within 0.54 ulp of the exact square, so it returns the
-    correctly rounded ``x * x`` unless the exact square lies within 0.04 ulp of a rounding
-    midpoint. The residual ``x^2 - x * x`` is exact with an fma: when it is under 0.4 ulp
-    (``x * x + 1.25 residual`` rounds back to ``x * x``), the square is ``x * x``; else (about
-    a fifth of the time) pow decides. ``two`` is 2.0 held as data, so that the compiler keeps
-    the pow call instead of turning it into ``x * x``."""
+    always ``x * x``. glibc's pow is within 0.54 ulp of the exact square: before its final
+    rounding within 0.04 ulp, so it returns the correctly rounded ``x * x`` unless the exact
+    square lies within 0.04 ulp of a rounding midpoint. The residual ``x^2 - x * x`` is exact
+    with an fma: when ``x * x + 1.15 residual`` rounds back to ``x * x``, the residual is under
+    0.435 ulp, the square at least 0.065 ulp from a midpoint, and the answer ``x * x``; else
+    (one square in eight) pow decides. ``two`` is 2.0 held as data, so that the compiler
+    keeps the pow call instead of turning it into ``x * x``."""
     product = x * x
     residual = _fused_multiply_add(x, x, -product)
-    if product > 1e-270 and product + 1.25 * residual == product:  # (a normal residual)
+    if product > 1e-270 and product + 1.15 * residual == product:  # (a normal residual)
         return product
     return x**two
 
