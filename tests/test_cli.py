@@ -221,9 +221,12 @@ def test_an_interrupted_training_says_so_and_writes_nothing(tmp_path, signal_num
         stderr=subprocess.PIPE,
         text=True,
     )
-    # wait for the progress bar: training has begun
-    while "Q-learning" not in process.stderr.read(64):
-        pass
+    # wait for the progress bar: training has begun (read as it comes: its first line is short)
+    seen = ""
+    while "Q-learning" not in seen:
+        character = process.stderr.read(1)
+        assert character, f"training ended before its progress bar showed: {seen!r}"
+        seen += character
     process.send_signal(signal_number)
     stderr = process.stderr.read()
     assert process.wait(timeout=60) == 130
