@@ -250,7 +250,7 @@ def _square(x, two):
 @numba.njit(cache=True, inline="always")
 def _normalize(theta):
     """Pendulum's ``angle_normalize``, ``((theta + pi) % (2 pi)) - pi`` with numpy's float
-    ``%`` (fmod, then plus 2 pi for a negative remainder). For ``theta + pi`` in [-2 pi, 4 pi)
+    ``%`` (fmod, then plus 2 pi for a negative remainder). For ``theta + pi`` in (-2 pi, 4 pi)
     (every step of an episode that has not spun round twice) fmod's exact remainder is one
     exact subtraction of 2 pi, or none, so the call is skipped."""
     shifted = theta + np.pi

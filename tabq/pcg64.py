@@ -23,7 +23,7 @@ loop that skips the same count again and again computes its map once.
 >>> states = generator_states([generator])
 >>> bool(next_uniform(states[0]) == np.random.default_rng(7).random())
 True
->>> advance(states[0], 1000)
+>>> skip(states[0], skip_map(states[0], 1000))
 >>> expected = np.random.default_rng(7)
 >>> _ = expected.random(1001)
 >>> bool(next_uniform(states[0]) == expected.random())
@@ -41,7 +41,6 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = [
-    "advance",
     "generator_states",
     "next_uniform",
     "skip",
@@ -151,9 +150,3 @@ def skip_map(state, delta) -> np.ndarray:
 def skip(state, map_) -> None:
     """Apply a :func:`skip_map` of this generator to its state, in place."""
     state[0], state[1] = _affine_128(state[0], state[1], map_[0], map_[1], map_[2], map_[3])
-
-
-@numba.njit(cache=True)
-def advance(state, delta) -> None:
-    """Skip ``delta`` uniforms of one generator state, in place (numpy's ``PCG64.advance``)."""
-    skip(state, skip_map(state, delta))

@@ -13,7 +13,7 @@ from tabq.engine import BlogTestRuns, EpisodeTest, env_model, held_out_returns, 
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, greedy_returns
 from tabq.learner import q_learning
-from tabq.pcg64 import advance, generator_states, next_uniform, store_generator_states
+from tabq.pcg64 import generator_states, next_uniform, skip, skip_map, store_generator_states
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, with_learning
@@ -23,7 +23,7 @@ from tabq.wrappers import angle_features, bin_indices
 
 @numba.njit
 def skip_uniforms(states, delta):
-    advance(states[0], delta)
+    skip(states[0], skip_map(states[0], delta))
 
 
 @numba.njit
@@ -161,7 +161,7 @@ def test_envs_of_a_run_take_steps_in_turn():
 
 
 @pytest.mark.parametrize("delta", [1, 2, 5, 11, 1000, 2**40 + 3])
-def test_pcg64_advance_skips_as_numpys_own(delta):
+def test_pcg64_skip_map_skips_as_numpys_advance(delta):
     states = generator_states([np.random.default_rng(3)])
     skip_uniforms(states, delta)
     expected = np.random.default_rng(3)
