@@ -429,6 +429,17 @@ def _below_epsilon(u, step, schedule, bracket):
     return u < _epsilon(step, schedule)
 
 
+@numba.njit(cache=True)
+def _put(array, first, values):
+    """Writes ``values`` into ``array`` from row ``first`` on (``array[first:first + n] =
+    values``, element by element: numba's slice assignment compiles its error message's
+    string formatting, seconds of a first call)."""
+    flat_array, flat_values = array.reshape(-1), values.reshape(-1)
+    offset = first * (array.size // array.shape[0])
+    for i in range(flat_values.size):
+        flat_array[offset + i] = flat_values[i]
+
+
 @numba.njit(cache=True, parallel=True)
 def train_steps(
     model,
@@ -554,15 +565,15 @@ def train_steps(
                 my_obs[env] = _with_time(model, first, 0)
             else:
                 my_obs[env] = next_obs
-        run_rngs[run] = run_rng
-        env_rngs[first_env:last_env] = my_rngs
-        obs[first_env:last_env] = my_obs
-        state_index[first_env:last_env] = my_index
-        state_real[first_env:last_env] = my_real
-        elapsed[first_env:last_env] = my_elapsed
-        episode_return[first_env:last_env] = my_return
-        episode_length[first_env:last_env] = my_length
-        next_actions[first_env:last_env] = my_next
+        _put(run_rngs, run, run_rng)
+        _put(env_rngs, first_env, my_rngs)
+        _put(obs, first_env, my_obs)
+        _put(state_index, first_env, my_index)
+        _put(state_real, first_env, my_real)
+        _put(elapsed, first_env, my_elapsed)
+        _put(episode_return, first_env, my_return)
+        _put(episode_length, first_env, my_length)
+        _put(next_actions, first_env, my_next)
         n_ended[run] = count
 
 
