@@ -17,8 +17,10 @@ too. With one env per run both reproduce gymnasium's own env bit for bit (see th
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from tqdm.auto import tqdm
 
@@ -28,7 +30,7 @@ from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
 from tabq.learner import TrainResult
-from tabq.pcg64 import generator_states
+from tabq.pcg64 import generator_states, skip_map
 from tabq.planning import transition_arrays
 from tabq.policy import ExponentialDecay
 from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
@@ -45,6 +47,25 @@ __all__ = [
 CHUNK_ENTRIES = 1 << 21
 """About how many steps one compiled chunk takes over all runs (the episode buffers hold
 that many entries)."""
+CACHE_LINE = 64
+"""Bytes: what two cores must not both write, or the line moves between them at every write."""
+
+
+def per_run_rows(n_runs: int, shape: tuple[int, ...], dtype=np.float64, fill=0) -> np.ndarray:
+    """An array of shape (n_runs, shape[0] + pad, *shape[1:]) filled with ``fill``: run ``r``
+    uses ``[r, :shape[0]]``, and the ``pad`` rows after it, at least a cache line, are
+    never used, so that threads stepping different runs never write one cache line."""
+    row_bytes = np.dtype(dtype).itemsize * int(np.prod(shape[1:], dtype=np.int64))
+    pad = -(-CACHE_LINE // row_bytes)
+    return np.full((n_runs, shape[0] + pad, *shape[1:]), fill, dtype=dtype)
+
+
+def run_blocks(n_runs: int) -> list[tuple[int, int]]:
+    """Runs ``0 .. n_runs - 1`` cut into one contiguous block (first, last) per thread, as
+    many threads as numba's (``NUMBA_NUM_THREADS``, by default the cores)."""
+    edges = np.linspace(0, n_runs, min(n_runs, numba.config.NUMBA_NUM_THREADS) + 1)
+    edges = edges.round().astype(int)
+    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
 def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumModel:
@@ -200,21 +221,34 @@ def train_runs(
     q_tables = np.zeros((n_runs, model.n_states, model.n_actions))
     # double-q's second tables (a placeholder for the other rules); it acts on their mean
     second_tables = np.zeros_like(q_tables) if double_q else np.zeros((n_runs, 1, 1))
-    next_actions = np.full(n_runs * n_envs, -1, dtype=np.int64)  # sarsa's chosen next actions
+    next_actions = per_run_rows(n_runs, (n_envs,), np.int64, -1)  # sarsa's chosen actions
 
     def acting_tables():
         return (q_tables + second_tables) / 2 if double_q else q_tables
 
     best_q_tables, best_scores = q_tables.copy(), np.full(n_runs, -np.inf)
-    run_rngs = generator_states([np.random.default_rng(seed) for seed in seeds])
-    env_rngs = generator_states([g for seed in seeds for g in env_generators(seed, n_envs)])
-    obs = np.zeros(n_runs * n_envs, dtype=np.int64)
-    state_index = np.zeros(n_runs * n_envs, dtype=np.int64)
-    state_real = np.zeros((n_runs * n_envs, kernels.PENDULUM_STATE_SIZE))
-    elapsed = np.zeros(n_runs * n_envs, dtype=np.int64)
-    episode_return = np.zeros(n_runs * n_envs)
-    episode_length = np.zeros(n_runs * n_envs, dtype=np.int64)
-    kernels.reset_envs(model, env_rngs, state_index, state_real, obs)
+    run_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
+    run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
+    skip_maps = np.array(
+        [
+            [skip_map(rng, model.n_actions), skip_map(rng, model.n_actions + 1)]
+            for rng in run_rngs[:, 0]
+        ]
+    )
+    scratch = per_run_rows(n_runs, (2, model.n_actions))  # tie keys, double-q's acting row
+    env_rngs = per_run_rows(n_runs, (n_envs, 4), np.uint64)
+    obs = per_run_rows(n_runs, (n_envs,), np.int64)
+    state_index = per_run_rows(n_runs, (n_envs,), np.int64)
+    state_real = per_run_rows(n_runs, (n_envs, kernels.PENDULUM_STATE_SIZE))
+    elapsed = per_run_rows(n_runs, (n_envs,), np.int64)
+    episode_return = per_run_rows(n_runs, (n_envs,))
+    episode_length = per_run_rows(n_runs, (n_envs,), np.int64)
+    for run, seed in enumerate(seeds):
+        env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
+        kernels.reset_envs(
+            model, env_rngs[run, :n_envs], state_index[run, :n_envs],
+            state_real[run, :n_envs], obs[run, :n_envs],
+        )  # fmt: skip
 
     epsilon = _epsilon_arguments(config.epsilon)
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
@@ -225,20 +259,28 @@ def train_runs(
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
-    step = 0
-    with tqdm(
-        total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
-    ) as bar:
+    step, rule, blocks = 0, kernels.RULE_CODES[config.update_rule], run_blocks(n_runs)
+    with (
+        ThreadPoolExecutor(len(blocks)) as pool,
+        tqdm(
+            total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
+        ) as bar,
+    ):
         while step < n_steps:
             next_test = (step // config.callback_freq + 1) * config.callback_freq
             length = min(chunk, n_steps - step, next_test - step)
-            kernels.train_steps(
-                model, kernels.RULE_CODES[config.update_rule], q_tables, second_tables,
-                next_actions, obs, state_index, state_real, elapsed, episode_return,
-                episode_length, run_rngs, env_rngs, step, length, config.alpha, config.gamma,
-                epsilon, config.random_ties, config.truncation_is_terminal, ended_returns,
-                ended_lengths, ended_steps, n_ended,
+            arguments = (
+                n_envs, q_tables, second_tables, next_actions, obs, state_index, state_real,
+                elapsed, episode_return, episode_length, run_rngs, env_rngs, skip_maps, scratch,
+                step, length, config.alpha, config.gamma, epsilon, config.random_ties,
+                config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
             )  # fmt: skip
+            running = [
+                pool.submit(kernels.train_steps, model, rule, first, last, *arguments)
+                for first, last in blocks
+            ]
+            for block in running:
+                block.result()  # (a block's exception is raised here)
             for run, (returns, lengths, end_steps) in enumerate(ended):
                 returns.append(ended_returns[run, : n_ended[run]].copy())
                 lengths.append(ended_lengths[run, : n_ended[run]].copy())

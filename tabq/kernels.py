@@ -28,8 +28,10 @@ rest with PCG64's jump-ahead, so its generator stays in step with the scalar loo
 **Envs and runs.** With ``E`` envs per run, step ``t`` of a run is taken by its env ``t mod
 E`` and updates the table at once: exact Q-learning on the merged stream of experience. Env 0
 is seeded with the run's seed, env ``j >= 1`` with the ``j``-th child of
-``SeedSequence(seed)``. ``R`` runs (seeds) train in parallel on the cores (numba's
-``prange``); each run's table depends on its own seed alone.
+``SeedSequence(seed)``. ``R`` runs (seeds) train in parallel on the cores: Python threads,
+each stepping a block of runs in a compiled call that holds no lock; each run's table
+depends on its own seed alone. (numba's ``prange`` ran as fast, but its compiler passes took
+two thirds of a first call's 22 s; the loop without them compiles in 9.)
 """
 
 from __future__ import annotations
@@ -429,21 +431,13 @@ def _below_epsilon(u, step, schedule, bracket):
     return u < _epsilon(step, schedule)
 
 
-@numba.njit(cache=True)
-def _put(array, first, values):
-    """Writes ``values`` into ``array`` from row ``first`` on (``array[first:first + n] =
-    values``, element by element: numba's slice assignment compiles its error message's
-    string formatting, seconds of a first call)."""
-    flat_array, flat_values = array.reshape(-1), values.reshape(-1)
-    offset = first * (array.size // array.shape[0])
-    for i in range(flat_values.size):
-        flat_array[offset + i] = flat_values[i]
-
-
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True, _nrt=False)
 def train_steps(
     model,
     rule,
+    first_run,
+    last_run,
+    n_envs,
     q_tables,
     second_tables,
     next_actions,
@@ -455,6 +449,8 @@ def train_steps(
     episode_length,
     run_rngs,
     env_rngs,
+    skip_maps,
+    scratch,
     first_step,
     n_steps,
     alpha,
@@ -467,39 +463,35 @@ def train_steps(
     ended_steps,
     n_ended,
 ):
-    """Steps ``first_step .. first_step + n_steps - 1`` of every run, in place.
+    """Steps ``first_step .. first_step + n_steps - 1`` of runs ``first_run .. last_run - 1``,
+    in place.
 
-    Arrays are per run ``r`` (``q_tables[r]``, double-q's ``second_tables[r]``,
-    ``run_rngs[r]``) or per env ``i = r * E + j`` (``obs``, the env state, ``elapsed``, the
-    running episode's return and length, ``env_rngs``, SARSA's ``next_actions``: the action
-    chosen for the env's next step, -1 if none). Each finished episode of run ``r`` is
-    appended to ``ended_*[r]`` at ``n_ended[r]``.
+    Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
+    ``run_rngs[r, 0]`` with ``skip_maps[r]`` (the :func:`skip_map` of ``n_actions`` and of
+    ``n_actions + 1`` uniforms), ``scratch[r]`` (the tie keys, double-q's acting row); or per
+    env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
+    ``elapsed``, the running episode's return and length, ``env_rngs``, SARSA's
+    ``next_actions`` (the action chosen for the env's next step, -1 if none). Each finished
+    episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``.
+
+    It allocates nothing and counts no references (``_nrt=False``: numba's reference counts
+    are atomic operations, and they took 4x the time of the step itself), and it holds no
+    lock (``nogil``), so that threads run blocks of runs on the cores at once
+    (:func:`tabq.engine.train_runs`); each run's rows end in a cache line of their own.
     """
-    n_runs, _, n_actions = q_tables.shape
-    envs_per_run = obs.size // n_runs
-    for run in numba.prange(n_runs):
-        # each run works on its own copies, so that two cores never share a cache line
-        first_env, last_env = run * envs_per_run, (run + 1) * envs_per_run
-        q_table = q_tables[run]
-        run_rng = run_rngs[run].copy()
-        my_rngs = env_rngs[first_env:last_env].copy()
-        my_obs = obs[first_env:last_env].copy()
-        my_index = state_index[first_env:last_env].copy()
-        my_real = state_real[first_env:last_env].copy()
-        my_elapsed = elapsed[first_env:last_env].copy()
-        my_return = episode_return[first_env:last_env].copy()
-        my_length = episode_length[first_env:last_env].copy()
-        my_next = next_actions[first_env:last_env].copy()
-        second = second_tables[run]
+    for run in range(first_run, last_run):
+        q_table, second, run_rng = q_tables[run], second_tables[run], run_rngs[run, 0]
+        my_rngs, my_index, my_real = env_rngs[run], state_index[run], state_real[run]
+        my_obs, my_elapsed, my_next = obs[run], elapsed[run], next_actions[run]
+        my_return, my_length, n_actions = episode_return[run], episode_length[run], q_table.shape[1]
+        keys, acting_row = scratch[run, 0], scratch[run, 1]
+        skips = (skip_maps[run, 0], skip_maps[run, 1])
         count = n_ended[run]
-        keys = np.empty(n_actions)  # tie keys, when there is a tie to break
-        skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
-        acting_row = np.empty(n_actions)  # double-q acts on the sum of its two tables
         bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
-        env = (first_step % envs_per_run) - 1  # step t is taken by env t mod E, counted
+        env = (first_step % n_envs) - 1  # step t is taken by env t mod E, counted
         for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
             env += 1
-            if env == envs_per_run:
+            if env == n_envs:
                 env = 0
             if step >= bracket_end:
                 bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
@@ -565,15 +557,6 @@ def train_steps(
                 my_obs[env] = _with_time(model, first, 0)
             else:
                 my_obs[env] = next_obs
-        _put(run_rngs, run, run_rng)
-        _put(env_rngs, first_env, my_rngs)
-        _put(obs, first_env, my_obs)
-        _put(state_index, first_env, my_index)
-        _put(state_real, first_env, my_real)
-        _put(elapsed, first_env, my_elapsed)
-        _put(episode_return, first_env, my_return)
-        _put(episode_length, first_env, my_length)
-        _put(next_actions, first_env, my_next)
         n_ended[run] = count
 
 

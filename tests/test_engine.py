@@ -9,7 +9,16 @@ from gymnasium.envs.classic_control.pendulum import angle_normalize as gymnasium
 
 from tabq import kernels
 from tabq.config import UPDATE_RULES, QLearningConfig
-from tabq.engine import BlogTestRuns, EpisodeTest, env_model, held_out_returns, train_runs
+from tabq.engine import (
+    CACHE_LINE,
+    BlogTestRuns,
+    EpisodeTest,
+    env_model,
+    held_out_returns,
+    per_run_rows,
+    run_blocks,
+    train_runs,
+)
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, greedy_returns
 from tabq.learner import q_learning
@@ -124,6 +133,25 @@ def test_each_run_depends_on_its_own_seed_only(update_rule):
     alone = train_runs(env_config, config, seeds=[6], n_envs=3, progress=False)
     np.testing.assert_array_equal(together.q_tables[1], alone.q_tables[0])
     assert not np.array_equal(together.q_tables[0], together.q_tables[1])
+
+
+@pytest.mark.parametrize(
+    ("shape", "dtype"), [((1,), np.int64), ((3, 4), np.uint64), ((2, 9), np.float64), ((5,), bool)]
+)
+def test_two_runs_rows_never_share_a_cache_line(shape, dtype):
+    rows = per_run_rows(3, shape, dtype, fill=1)
+    assert rows.flags.c_contiguous and rows.dtype == dtype and (rows == 1).all()
+    used = rows[0, : shape[0]].nbytes
+    gap = rows.strides[0] - used  # from the end of run r's part to the start of run r + 1's
+    assert gap >= CACHE_LINE
+    assert rows[0, : shape[0]].shape == shape
+
+
+def test_the_runs_are_cut_into_one_block_per_thread(monkeypatch):
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 3)
+    assert run_blocks(7) == [(0, 2), (2, 5), (5, 7)]  # 7/3 = 2.33: edges 0, 2.33, 4.67, 7
+    assert run_blocks(2) == [(0, 1), (1, 2)]  # never a block without a run
+    assert run_blocks(1) == [(0, 1)]
 
 
 def test_on_the_cliff_q_learning_walks_the_edge_and_sarsa_earns_more_on_the_way():
