@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 
 import numba
 import numpy as np
@@ -30,7 +31,7 @@ from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
 from tabq.learner import TrainResult
-from tabq.pcg64 import generator_states, skip_map
+from tabq.pcg64 import generator_states
 from tabq.planning import transition_arrays
 from tabq.policy import ExponentialDecay
 from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
@@ -66,6 +67,16 @@ def run_blocks(n_runs: int) -> list[tuple[int, int]]:
     edges = np.linspace(0, n_runs, min(n_runs, numba.config.NUMBA_NUM_THREADS) + 1)
     edges = edges.round().astype(int)
     return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
+
+
+def on_threads(n_items: int, call: Callable[[int, int, int], None]) -> None:
+    """``call(block, first, last)`` for each block of :func:`run_blocks`, on threads at once
+    (the compiled calls hold no lock); returns when all are done, raising a block's error."""
+    blocks = run_blocks(n_items)
+    with ThreadPoolExecutor(len(blocks)) as pool:
+        jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(blocks)]
+        for job in jobs:
+            job.result()
 
 
 def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumModel:
@@ -229,12 +240,6 @@ def train_runs(
     best_q_tables, best_scores = q_tables.copy(), np.full(n_runs, -np.inf)
     run_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
     run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
-    skip_maps = np.array(
-        [
-            [skip_map(rng, model.n_actions), skip_map(rng, model.n_actions + 1)]
-            for rng in run_rngs[:, 0]
-        ]
-    )
     scratch = per_run_rows(n_runs, (2, model.n_actions))  # tie keys, double-q's acting row
     env_rngs = per_run_rows(n_runs, (n_envs, 4), np.uint64)
     obs = per_run_rows(n_runs, (n_envs,), np.int64)
@@ -259,28 +264,25 @@ def train_runs(
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
-    step, rule, blocks = 0, kernels.RULE_CODES[config.update_rule], run_blocks(n_runs)
-    with (
-        ThreadPoolExecutor(len(blocks)) as pool,
-        tqdm(
-            total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
-        ) as bar,
-    ):
+    rule = kernels.RULE_CODES[config.update_rule]
+
+    def train_block(_, first_run, last_run, first_step, length):
+        kernels.train_steps(
+            model, rule, first_run, last_run, n_envs, q_tables, second_tables, next_actions,
+            obs, state_index, state_real, elapsed, episode_return, episode_length, run_rngs,
+            env_rngs, scratch, first_step, length, config.alpha, config.gamma, epsilon,
+            config.random_ties, config.truncation_is_terminal, ended_returns, ended_lengths,
+            ended_steps, n_ended,
+        )  # fmt: skip
+
+    step = 0
+    with tqdm(
+        total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
+    ) as bar:
         while step < n_steps:
             next_test = (step // config.callback_freq + 1) * config.callback_freq
             length = min(chunk, n_steps - step, next_test - step)
-            arguments = (
-                n_envs, q_tables, second_tables, next_actions, obs, state_index, state_real,
-                elapsed, episode_return, episode_length, run_rngs, env_rngs, skip_maps, scratch,
-                step, length, config.alpha, config.gamma, epsilon, config.random_ties,
-                config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
-            )  # fmt: skip
-            running = [
-                pool.submit(kernels.train_steps, model, rule, first, last, *arguments)
-                for first, last in blocks
-            ]
-            for block in running:
-                block.result()  # (a block's exception is raised here)
+            on_threads(n_runs, partial(train_block, first_step=step, length=length))
             for run, (returns, lengths, end_steps) in enumerate(ended):
                 returns.append(ended_returns[run, : n_ended[run]].copy())
                 lengths.append(ended_lengths[run, : n_ended[run]].copy())
@@ -355,9 +357,18 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
     env_rngs = np.tile(episode_states, (len(stacked), 1, 1))
     tie_rngs = env_rngs.copy()  # each episode's ties: a generator seeded as its env is
     returns = np.zeros((len(stacked), n_episodes))
-    kernels.greedy_episodes(
-        model, np.ascontiguousarray(stacked, dtype=np.float64), env_rngs, tie_rngs, returns
-    )
+    tables = np.ascontiguousarray(stacked, dtype=np.float64)
+    n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state, tie keys
+    state_index = per_run_rows(n_blocks, (1,), np.int64)
+    state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
+    keys = per_run_rows(n_blocks, (1, model.n_actions))
+    on_threads(
+        returns.size,
+        lambda block, first, last: kernels.greedy_episodes(
+            model, tables, env_rngs, tie_rngs, returns, first, last, state_index[block],
+            state_real[block, 0], keys[block, 0],
+        ),
+    )  # fmt: skip
     return returns if q_tables.ndim == 3 else returns[0]
 
 
@@ -399,30 +410,42 @@ class BlogTestRuns:
         self.n_steps = check_int("n_steps", n_steps, 1, MAX_EVALUATION_EPISODES)
         seeds = [check_int("seed", seed, 0) for seed in seeds]
         self._model = env_model(env_config)
-        self._env_rngs = generator_states([np.random.default_rng(seed) for seed in seeds])
+        n_runs, n_real = len(seeds), kernels.PENDULUM_STATE_SIZE
+        # each run's test env, at [r, 0]: its generators, state, observation, tie keys
+        self._env_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
+        self._env_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
         self._tie_rngs = self._env_rngs.copy()
-        self._state_index = np.zeros(len(seeds), dtype=np.int64)
-        self._state_real = np.zeros((len(seeds), kernels.PENDULUM_STATE_SIZE))
-        self._obs = np.zeros(len(seeds), dtype=np.int64)
-        kernels.reset_envs(
-            self._model, self._env_rngs, self._state_index, self._state_real, self._obs
-        )
+        self._state_index = per_run_rows(n_runs, (1,), np.int64)
+        self._state_real = per_run_rows(n_runs, (1, n_real))
+        self._obs = per_run_rows(n_runs, (1,), np.int64)
+        self._keys = per_run_rows(n_runs, (1, self._model.n_actions))
+        self._reset()
+
+    def _reset(self) -> None:
+        """Start a new episode on every test env."""
+        for run in range(len(self._obs)):
+            kernels.reset_envs(
+                self._model, self._env_rngs[run, :1], self._state_index[run, :1],
+                self._state_real[run, :1], self._obs[run, :1],
+            )  # fmt: skip
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
         shape = (len(self._obs), self._model.n_states, self._model.n_actions)
         check_q_table(q_tables, shape[1:], stacked=True)
         if q_tables.shape != shape:
             raise ValueError(f"q_tables must have shape {shape}, got {q_tables.shape}")
+        tables = np.ascontiguousarray(q_tables, dtype=np.float64)
         finished = np.zeros((len(self._obs), self.n_steps))
         n_finished = np.zeros(len(self._obs), dtype=np.int64)
-        kernels.blog_test_steps(
-            self._model, np.ascontiguousarray(q_tables, dtype=np.float64), self._env_rngs,
-            self._tie_rngs, self._state_index, self._state_real, self._obs, self.n_steps,
-            finished, n_finished,
+        on_threads(
+            len(self._obs),
+            lambda _, first, last: kernels.blog_test_steps(
+                self._model, tables, self._env_rngs, self._tie_rngs, self._state_index,
+                self._state_real, self._obs, self._keys, self.n_steps, finished, n_finished,
+                first, last,
+            ),
         )  # fmt: skip
-        kernels.reset_envs(  # the next test starts a new episode
-            self._model, self._env_rngs, self._state_index, self._state_real, self._obs
-        )
+        self._reset()  # the next test starts a new episode
         # as BlogTest: the mean of the finished episodes' returns, NaN if none finished
         rows = zip(finished, n_finished, strict=True)
         return np.array([np.mean(row[:count]) if count else np.nan for row, count in rows])

@@ -449,7 +449,6 @@ def train_steps(
     episode_length,
     run_rngs,
     env_rngs,
-    skip_maps,
     scratch,
     first_step,
     n_steps,
@@ -467,8 +466,7 @@ def train_steps(
     in place.
 
     Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
-    ``run_rngs[r, 0]`` with ``skip_maps[r]`` (the :func:`skip_map` of ``n_actions`` and of
-    ``n_actions + 1`` uniforms), ``scratch[r]`` (the tie keys, double-q's acting row); or per
+    ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); or per
     env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
     ``elapsed``, the running episode's return and length, ``env_rngs``, SARSA's
     ``next_actions`` (the action chosen for the env's next step, -1 if none). Each finished
@@ -485,7 +483,7 @@ def train_steps(
         my_obs, my_elapsed, my_next = obs[run], elapsed[run], next_actions[run]
         my_return, my_length, n_actions = episode_return[run], episode_length[run], q_table.shape[1]
         keys, acting_row = scratch[run, 0], scratch[run, 1]
-        skips = (skip_maps[run, 0], skip_maps[run, 1])
+        skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
         count = n_ended[run]
         bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
         env = (first_step % n_envs) - 1  # step t is taken by env t mod E, counted
@@ -560,20 +558,20 @@ def train_steps(
         n_ended[run] = count
 
 
-@numba.njit(cache=True, parallel=True)
-def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
-    """One greedy episode per (table, episode) pair, in parallel: ``returns[r, j]`` is the
+@numba.njit(cache=True, nogil=True, _nrt=False)
+def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
+                    state_index, state_real, keys):  # fmt: skip
+    """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair ``p``
+    is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is the
     undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
-    (transitions and resets) and ``tie_rngs[r, j]`` (random ties)."""
-    n_runs, n_episodes = returns.shape
-    n_actions = q_tables.shape[2]
-    for pair in numba.prange(n_runs * n_episodes):
+    (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_index`` (one
+    entry), ``state_real`` and ``keys`` (``n_actions`` entries) are the block's own scratch;
+    like :func:`train_steps`, it allocates nothing and holds no lock."""
+    n_episodes = returns.shape[1]
+    for pair in range(first_pair, last_pair):
         run, episode = pair // n_episodes, pair % n_episodes
         env_rng, tie_rng = env_rngs[run, episode], tie_rngs[run, episode]
-        state_index = np.zeros(1, dtype=np.int64)
-        state_real = np.zeros(PENDULUM_STATE_SIZE)
-        keys = np.empty(n_actions)
-        skip_keys = skip_map(tie_rng, n_actions)
+        skip_keys = skip_map(tie_rng, keys.size)
         obs = _with_time(model, _reset(model, env_rng, state_index, 0, state_real), 0)
         total, elapsed = 0.0, 0
         while True:
@@ -587,30 +585,35 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns):
         returns[run, episode] = total
 
 
-@numba.njit(cache=True, parallel=True)
-def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real, obs, n_steps,
-                    finished_returns, n_finished):  # fmt: skip
-    """The blog's test of each table ``r`` on its own test env ``r`` (generators
-    ``env_rngs[r]``, ``tie_rngs[r]``), in parallel: ``n_steps`` greedy steps from ``obs[r]``,
-    the return of each episode that finishes written to ``finished_returns[r]`` (their number
-    to ``n_finished[r]``). The caller then resets the envs (:func:`reset_envs`), so that the
-    next test starts a new episode."""
-    n_runs, n_actions = q_tables.shape[0], q_tables.shape[2]
-    for run in numba.prange(n_runs):
-        env_rng, tie_rng, real = env_rngs[run], tie_rngs[run], state_real[run]
-        keys = np.empty(n_actions)
-        skip_keys = skip_map(tie_rng, n_actions)
-        current, total, elapsed, count = obs[run], 0.0, 0, 0
+@numba.njit(cache=True, nogil=True, _nrt=False)
+def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real, obs, keys,
+                    n_steps, finished_returns, n_finished, first_run, last_run):  # fmt: skip
+    """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test env
+    (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, state ``state_index[r]``,
+    ``state_real[r, 0]``, observation ``obs[r, 0]``, tie keys ``keys[r, 0]``): ``n_steps``
+    greedy steps, the return of each episode that finishes written to ``finished_returns[r]``
+    (their number to ``n_finished[r]``). The caller then resets the envs (:func:`reset_envs`),
+    so that the next test starts a new episode."""
+    for run in range(first_run, last_run):
+        env_rng, tie_rng, real, my_keys = (
+            env_rngs[run, 0],
+            tie_rngs[run, 0],
+            state_real[run, 0],
+            keys[run, 0],
+        )
+        my_index = state_index[run]
+        skip_keys = skip_map(tie_rng, my_keys.size)
+        current, total, elapsed, count = obs[run, 0], 0.0, 0, 0
         for _ in range(n_steps):
-            action = _greedy_drawing(q_tables[run, current], tie_rng, keys, True, skip_keys)
-            raw_next, reward, terminated = _step(model, env_rng, state_index, run, real, action)
+            action = _greedy_drawing(q_tables[run, current], tie_rng, my_keys, True, skip_keys)
+            raw_next, reward, terminated = _step(model, env_rng, my_index, 0, real, action)
             elapsed += 1
             total += reward
             if terminated or elapsed >= model.max_episode_steps:
                 finished_returns[run, count] = total
                 count += 1
                 total, elapsed = 0.0, 0
-                raw_next = _reset(model, env_rng, state_index, run, real)
+                raw_next = _reset(model, env_rng, my_index, 0, real)
             current = _with_time(model, raw_next, elapsed)
         n_finished[run] = count
 

@@ -127,11 +127,11 @@ def next_uniform(state) -> float:
     return float(output >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@numba.njit(cache=True)
-def skip_map(state, delta) -> np.ndarray:
+@numba.njit(cache=True, _nrt=False)
+def skip_map(state, delta) -> tuple:
     """The affine map ``x -> A x + B`` (mod 2^128) that skips ``delta`` uniforms of the
-    generator ``state`` (its increment folded into ``B``), as four uint64: A's high and low
-    word, B's. It composes one tabulated jump per set bit of ``delta``, as numpy's
+    generator ``state`` (its increment folded into ``B``), as a tuple of four uint64: A's high
+    and low word, B's. It composes one tabulated jump per set bit of ``delta``, as numpy's
     ``PCG64.advance`` does; :func:`skip` then applies it in one step."""
     zero, one = np.uint64(0), np.uint64(1)
     a_high, a_low, b_high, b_low = zero, one, zero, zero
@@ -143,7 +143,7 @@ def skip_map(state, delta) -> np.ndarray:
             add_high, add_low = _affine_128(state[2], state[3], jump[2], jump[3], zero, zero)
             a_high, a_low = _affine_128(a_high, a_low, jump[0], jump[1], zero, zero)
             b_high, b_low = _affine_128(b_high, b_low, jump[0], jump[1], add_high, add_low)
-    return np.array([a_high, a_low, b_high, b_low])
+    return a_high, a_low, b_high, b_low
 
 
 @numba.njit(cache=True, inline="always")
