@@ -31,7 +31,7 @@ is seeded with the run's seed, env ``j >= 1`` with the ``j``-th child of
 ``SeedSequence(seed)``. ``R`` runs (seeds) train in parallel on the cores: Python threads,
 each stepping a block of runs in a compiled call that holds no lock; each run's table
 depends on its own seed alone. (numba's ``prange`` ran as fast, but its compiler passes took
-two thirds of a first call's 22 s; the loop without them compiles in 9.)
+two thirds of a first call's 22 s; the loop without them compiles in about 8.)
 """
 
 from __future__ import annotations
@@ -473,7 +473,7 @@ def train_steps(
     episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``.
 
     It allocates nothing and counts no references (``_nrt=False``: numba's reference counts
-    are atomic operations, and they took 4x the time of the step itself), and it holds no
+    are atomic operations: they took 3.5 times the step itself), and it holds no
     lock (``nogil``), so that threads run blocks of runs on the cores at once
     (:func:`tabq.engine.train_runs`); each run's rows end in a cache line of their own.
     """
