@@ -70,11 +70,17 @@ def run_blocks(n_runs: int) -> list[tuple[int, int]]:
 
 
 def on_threads(n_items: int, call: Callable[[int, int, int], None]) -> None:
-    """``call(block, first, last)`` for each block of :func:`run_blocks`, on threads at once
-    (the compiled calls hold no lock); returns when all are done, raising a block's error."""
-    blocks = run_blocks(n_items)
-    with ThreadPoolExecutor(len(blocks)) as pool:
-        jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(blocks)]
+    """``call(block, first, last)`` for each block of :func:`run_blocks` at once: block 0 in
+    this thread, the others on threads of their own (the compiled calls hold no lock); returns
+    when all are done, raising a block's error. One block needs no thread: a single run then
+    trains in the calling thread, where Ctrl-C lands."""
+    (first, last), *others = run_blocks(n_items)
+    if not others:
+        call(0, first, last)
+        return
+    with ThreadPoolExecutor(len(others)) as pool:
+        jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(others, 1)]
+        call(0, first, last)
         for job in jobs:
             job.result()
 

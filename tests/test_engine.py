@@ -1,6 +1,7 @@
 """The compiled engine is the tutorial's loop: bit for bit on gymnasium's own envs."""
 
 import dataclasses
+import threading
 
 import numba
 import numpy as np
@@ -15,6 +16,7 @@ from tabq.engine import (
     EpisodeTest,
     env_model,
     held_out_returns,
+    on_threads,
     per_run_rows,
     run_blocks,
     train_runs,
@@ -152,6 +154,23 @@ def test_the_runs_are_cut_into_one_block_per_thread(monkeypatch):
     assert run_blocks(7) == [(0, 2), (2, 5), (5, 7)]  # 7/3 = 2.33: edges 0, 2.33, 4.67, 7
     assert run_blocks(2) == [(0, 1), (1, 2)]  # never a block without a run
     assert run_blocks(1) == [(0, 1)]
+
+
+def test_every_block_runs_once_the_first_in_the_calling_thread(monkeypatch):
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 3)
+    calls = []
+    on_threads(7, lambda *block: calls.append((*block, threading.get_ident())))
+    assert sorted(call[:3] for call in calls) == [(0, 0, 2), (1, 2, 5), (2, 5, 7)]
+    threads = {block: thread for block, _, _, thread in calls}
+    here = threading.get_ident()
+    assert threads[0] == here and threads[1] != here and threads[2] != here
+
+    def failing(block, first, last):
+        if block == 2:
+            raise ValueError(f"runs {first} to {last}")
+
+    with pytest.raises(ValueError, match="runs 5 to 7"):
+        on_threads(7, failing)
 
 
 def test_on_the_cliff_q_learning_walks_the_edge_and_sarsa_earns_more_on_the_way():
