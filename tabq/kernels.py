@@ -108,8 +108,13 @@ the toy-text steps took 44% longer: 65.8 against 45.7 ns)."""
 _DT = 0.05  # Pendulum-v1's time step and maximal speed
 _MAX_SPEED = 8.0
 
+# Every compiled function here counts no references (``_nrt=False``, see :func:`train_steps`).
+# Those a step runs every time are inlined into the loops (``inline="always"``); the rest are
+# calls, which compile once instead of at every site (a first call on a fresh cache: Pendulum's
+# loop 11.0 s, with them all inlined 13.1 s; the step's time the same).
 
-@numba.njit(cache=True, inline="always")
+
+@numba.njit(cache=True, _nrt=False)
 def _greedy(q_row, keys):
     """argmax of ``q_row``; among ties the action with the largest key ``keys[a]``
     (np.lexsort's choice, as :func:`tabq.greedy_action`)."""
@@ -131,7 +136,7 @@ def _max(q_row):
     return best
 
 
-@numba.njit(cache=True)  # a call: one rule reads it
+@numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
 def _expected_value(q_row, epsilon):
     """Expected SARSA's value of s', ``(1 - eps) max_a Q(s', a) + eps mean_a Q(s', a)``, the
     mean summed left to right (as :func:`tabq.learner.expected_sarsa_value`)."""
@@ -141,7 +146,7 @@ def _expected_value(q_row, epsilon):
     return (1.0 - epsilon) * _max(q_row) + epsilon * (total / q_row.size)
 
 
-@numba.njit(cache=True)  # a call: one rule reads it
+@numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
 def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties, skip_keys):
     """Double Q-learning's value of s': ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the next
     ``n_actions`` uniforms of ``rng``."""
@@ -162,7 +167,7 @@ def _tied_argmax(q_row, random_ties):
     return best, tied and random_ties
 
 
-@numba.njit(cache=True)  # a call: it runs only on ties
+@numba.njit(cache=True, _nrt=False)  # a call: it runs only on ties
 def _drawn_ties(q_row, rng, keys):
     """:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys."""
     for k in range(q_row.size):
@@ -170,7 +175,7 @@ def _drawn_ties(q_row, rng, keys):
     return _greedy(q_row, keys)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _greedy_drawing(q_row, rng, keys, random_ties, skip_keys):
     """:func:`_greedy` on the next ``n_actions`` uniforms of ``rng``: they are drawn only if
     there is a tie to break, else skipped by ``skip_keys`` (their :func:`skip_map`); the
@@ -232,7 +237,7 @@ def _fused_multiply_add(typing_context, x, y, z):
     return signature, codegen
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _square(x, two):
     """``x ** 2`` as numpy computes it for a float64 scalar: libm's ``pow(x, 2)``, which is not
     always ``x * x``. glibc's pow is within 0.54 ulp of the exact square: before its final
@@ -249,7 +254,7 @@ def _square(x, two):
     return x**two
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _normalize(theta):
     """Pendulum's ``angle_normalize``, ``((theta + pi) % (2 pi)) - pi`` with numpy's float
     ``%`` (fmod, then plus 2 pi for a negative remainder). For ``theta + pi`` in (-2 pi, 4 pi)
@@ -392,7 +397,7 @@ def _step_for(model, env_rng, state_index, env, state_real, action):
     return _pendulum_step if model.instance_class is PendulumModel else _table_step
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _epsilon(step, schedule):
     """The schedules of :mod:`tabq.policy`, ``schedule = (kind, start, parameter, floor,
     floor_step)``: kind 0 ExponentialDecay (parameter: factor), kind 1 LinearDecay
@@ -410,7 +415,7 @@ _BRACKET_STEPS = 1024
 """The steps over which :func:`_epsilon_bracket` bounds epsilon."""
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _epsilon_bracket(step, schedule):
     """Bounds on epsilon over steps ``step .. step + _BRACKET_STEPS``: a schedule never rises,
     so its values at the two ends, each widened by a relative 1e-12 against rounding."""
@@ -418,7 +423,7 @@ def _epsilon_bracket(step, schedule):
     return low, _epsilon(step, schedule) * (1.0 + 1e-12)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _below_epsilon(u, step, schedule, bracket):
     """``u < epsilon(step)``, decided by the bracket when ``u`` falls outside it (an
     exponential schedule's ``factor ** step`` costs more than the rest of a step), else by
