@@ -436,6 +436,14 @@ def _below_epsilon(u, step, schedule, bracket):
     return u < _epsilon(step, schedule)
 
 
+@numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
+def _sarsa_action(q_row, rng, keys, step, schedule, bracket, random_ties, skips):
+    """SARSA's next action: the epsilon-greedy choice of step ``step`` in s', drawn now, as
+    :func:`tabq.q_learning` draws it, for the target to read its value."""
+    explore = _below_epsilon(next_uniform(rng), step, schedule, bracket)
+    return _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips)
+
+
 @numba.njit(cache=True, nogil=True, _nrt=False)
 def train_steps(
     model,
@@ -535,10 +543,10 @@ def train_steps(
                 elif ends_bootstrap:
                     next_value = 0.0  # no next action: none is drawn
                 else:
-                    explore = _below_epsilon(next_uniform(run_rng), step + 1, schedule, bracket)
-                    chosen = _epsilon_greedy(
-                        q_table[next_obs], run_rng, keys, explore, random_ties, skips
-                    )
+                    chosen = _sarsa_action(
+                        q_table[next_obs], run_rng, keys, step + 1, schedule, bracket,
+                        random_ties, skips,
+                    )  # fmt: skip
                     next_value = q_table[next_obs, chosen]
                     if not truncated:
                         my_next[env] = chosen
