@@ -256,10 +256,7 @@ def train_runs(
     episode_length = per_run_rows(n_runs, (n_envs,), np.int64)
     for run, seed in enumerate(seeds):
         env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
-        kernels.reset_envs(
-            model, env_rngs[run, :n_envs], state_index[run, :n_envs],
-            state_real[run, :n_envs], obs[run, :n_envs],
-        )  # fmt: skip
+    kernels.reset_envs(model, env_rngs, state_index, state_real, obs, n_envs)
 
     epsilon = _epsilon_arguments(config.epsilon)
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
@@ -429,11 +426,9 @@ class BlogTestRuns:
 
     def _reset(self) -> None:
         """Start a new episode on every test env."""
-        for run in range(len(self._obs)):
-            kernels.reset_envs(
-                self._model, self._env_rngs[run, :1], self._state_index[run, :1],
-                self._state_real[run, :1], self._obs[run, :1],
-            )  # fmt: skip
+        kernels.reset_envs(
+            self._model, self._env_rngs, self._state_index, self._state_real, self._obs, 1
+        )
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
         shape = (len(self._obs), self._model.n_states, self._model.n_actions)

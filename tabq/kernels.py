@@ -608,13 +608,8 @@ def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real
     (their number to ``n_finished[r]``). The caller then resets the envs (:func:`reset_envs`),
     so that the next test starts a new episode."""
     for run in range(first_run, last_run):
-        env_rng, tie_rng, real, my_keys = (
-            env_rngs[run, 0],
-            tie_rngs[run, 0],
-            state_real[run, 0],
-            keys[run, 0],
-        )
-        my_index = state_index[run]
+        env_rng, tie_rng, real = env_rngs[run, 0], tie_rngs[run, 0], state_real[run, 0]
+        my_index, my_keys = state_index[run], keys[run, 0]
         skip_keys = skip_map(tie_rng, my_keys.size)
         current, total, elapsed, count = obs[run, 0], 0.0, 0, 0
         for _ in range(n_steps):
@@ -631,9 +626,11 @@ def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real
         n_finished[run] = count
 
 
-@numba.njit(cache=True)
-def reset_envs(model, env_rngs, state_index, state_real, obs):
-    """Start every env's first episode (as ``env.reset(seed=...)`` does), in place."""
-    for env in range(obs.size):
-        first = _reset(model, env_rngs[env], state_index, env, state_real[env])
-        obs[env] = _with_time(model, first, 0)
+@numba.njit(cache=True, _nrt=False)
+def reset_envs(model, env_rngs, state_index, state_real, obs, n_envs):
+    """Start the first episode of envs ``[r, :n_envs]`` of every run ``r`` (as
+    ``env.reset(seed=...)`` does), in place; the arrays as in :func:`train_steps`."""
+    for run in range(obs.shape[0]):
+        for env in range(n_envs):
+            first = _reset(model, env_rngs[run, env], state_index[run], env, state_real[run, env])
+            obs[run, env] = _with_time(model, first, 0)
