@@ -253,7 +253,6 @@ def train_runs(
     state_real = per_run_rows(n_runs, (n_envs, kernels.PENDULUM_STATE_SIZE))
     elapsed = per_run_rows(n_runs, (n_envs,), np.int64)
     episode_return = per_run_rows(n_runs, (n_envs,))
-    episode_length = per_run_rows(n_runs, (n_envs,), np.int64)
     for run, seed in enumerate(seeds):
         env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
     kernels.reset_envs(model, env_rngs, state_index, state_real, obs, n_envs)
@@ -267,15 +266,14 @@ def train_runs(
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
-    rule = kernels.RULE_CODES[config.update_rule]
+    train_steps = kernels.TRAIN_STEPS[config.update_rule]
 
     def train_block(_, first_run, last_run, first_step, length):
-        kernels.train_steps(
-            model, rule, first_run, last_run, n_envs, q_tables, second_tables, next_actions,
-            obs, state_index, state_real, elapsed, episode_return, episode_length, run_rngs,
-            env_rngs, scratch, first_step, length, config.alpha, config.gamma, epsilon,
-            config.random_ties, config.truncation_is_terminal, ended_returns, ended_lengths,
-            ended_steps, n_ended,
+        train_steps(
+            model, first_run, last_run, n_envs, q_tables, second_tables, next_actions, obs,
+            state_index, state_real, elapsed, episode_return, run_rngs, env_rngs, scratch,
+            first_step, length, config.alpha, config.gamma, epsilon, config.random_ties,
+            config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
         )  # fmt: skip
 
     step = 0

@@ -52,7 +52,7 @@ __all__ = [
     "TableModel",
     "blog_test_steps",
     "greedy_episodes",
-    "train_steps",
+    "TRAIN_STEPS",
 ]
 
 RULE_CODES = {"q-learning": 0, "sarsa": 1, "expected-sarsa": 2, "double-q": 3}
@@ -444,131 +444,142 @@ def _sarsa_action(q_row, rng, keys, step, schedule, bracket, random_ties, skips)
     return _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips)
 
 
-@numba.njit(cache=True, nogil=True, _nrt=False)
-def train_steps(
-    model,
-    rule,
-    first_run,
-    last_run,
-    n_envs,
-    q_tables,
-    second_tables,
-    next_actions,
-    obs,
-    state_index,
-    state_real,
-    elapsed,
-    episode_return,
-    episode_length,
-    run_rngs,
-    env_rngs,
-    scratch,
-    first_step,
-    n_steps,
-    alpha,
-    gamma,
-    schedule,
-    random_ties,
-    truncation_is_terminal,
-    ended_returns,
-    ended_lengths,
-    ended_steps,
-    n_ended,
-):
-    """Steps ``first_step .. first_step + n_steps - 1`` of runs ``first_run .. last_run - 1``,
-    in place.
+def _train_steps_for(rule):
+    """The training loop compiled for one update rule (its code in ``RULE_CODES``): the rule is
+    a constant of the closure, so numba drops the other rules' branches before it compiles
+    (a first call compiles one rule's loop: the table's in 4.8 s against 7.2 s for all four)
+    and numba's cache keeps each rule's loop apart (its key hashes the closure's values)."""
 
-    Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
-    ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); or per
-    env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
-    ``elapsed``, the running episode's return and length, ``env_rngs``, SARSA's
-    ``next_actions`` (the action chosen for the env's next step, -1 if none). Each finished
-    episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``.
+    @numba.njit(cache=True, nogil=True, _nrt=False)
+    def train_steps(
+        model,
+        first_run,
+        last_run,
+        n_envs,
+        q_tables,
+        second_tables,
+        next_actions,
+        obs,
+        state_index,
+        state_real,
+        elapsed,
+        episode_return,
+        run_rngs,
+        env_rngs,
+        scratch,
+        first_step,
+        n_steps,
+        alpha,
+        gamma,
+        schedule,
+        random_ties,
+        truncation_is_terminal,
+        ended_returns,
+        ended_lengths,
+        ended_steps,
+        n_ended,
+    ):
+        """Steps ``first_step .. first_step + n_steps - 1`` of runs ``first_run .. last_run - 1``,
+        in place.
 
-    It allocates nothing and counts no references (``_nrt=False``: numba's reference counts
-    are atomic operations: they took 3.5 times the step itself), and it holds no
-    lock (``nogil``), so that threads run blocks of runs on the cores at once
-    (:func:`tabq.engine.train_runs`); each run's rows end in a cache line of their own.
-    """
-    for run in range(first_run, last_run):
-        q_table, second, run_rng = q_tables[run], second_tables[run], run_rngs[run, 0]
-        my_rngs, my_index, my_real = env_rngs[run], state_index[run], state_real[run]
-        my_obs, my_elapsed, my_next = obs[run], elapsed[run], next_actions[run]
-        my_return, my_length, n_actions = episode_return[run], episode_length[run], q_table.shape[1]
-        keys, acting_row = scratch[run, 0], scratch[run, 1]
-        skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
-        count = n_ended[run]
-        bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
-        env = (first_step % n_envs) - 1  # step t is taken by env t mod E, counted
-        for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
-            env += 1
-            if env == n_envs:
-                env = 0
-            if step >= bracket_end:
-                bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
-            s = my_obs[env]
-            if my_next[env] < 0:
-                explore = _below_epsilon(next_uniform(run_rng), step, schedule, bracket)
-                acting = q_table[s]
-                if rule == 3:
-                    for a in range(n_actions):
-                        acting_row[a] = q_table[s, a] + second[s, a]
-                    acting = acting_row
-                action = _epsilon_greedy(acting, run_rng, keys, explore, random_ties, skips)
-            else:
-                action, my_next[env] = my_next[env], -1
+        Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
+        ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); or per
+        env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
+        ``elapsed`` (the running episode's length), its return, ``env_rngs``, SARSA's
+        ``next_actions`` (the action chosen for the env's next step, -1 if none). Each finished
+        episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``.
 
-            raw_next, reward, terminated = _step(
-                model, my_rngs[env], my_index, env, my_real[env], action
-            )
-            my_elapsed[env] += 1
-            truncated = my_elapsed[env] >= model.max_episode_steps
-            next_obs = _with_time(model, raw_next, my_elapsed[env])
-
-            ends_bootstrap = terminated or (truncated and truncation_is_terminal)
-            # double-q's coin: update the second table, valued by the first (else the reverse)
-            update_second = rule == 3 and next_uniform(run_rng) >= 0.5
-            if rule == 0:
-                next_value = _max(q_table[next_obs])
-            elif rule == 3:
-                updated, evaluating = q_table[next_obs], second[next_obs]
-                if update_second:
-                    updated, evaluating = evaluating, updated
-                next_value = _double_q_value(
-                    updated, evaluating, run_rng, keys, random_ties, skips[0]
-                )
-            else:  # sarsa and expected-sarsa look at the policy of the next step
-                if rule == 2:
-                    next_value = _expected_value(q_table[next_obs], _epsilon(step + 1, schedule))
-                elif ends_bootstrap:
-                    next_value = 0.0  # no next action: none is drawn
+        It allocates nothing and counts no references (``_nrt=False``: numba's reference counts
+        are atomic operations: they took 3.5 times the step itself), and it holds no
+        lock (``nogil``), so that threads run blocks of runs on the cores at once
+        (:func:`tabq.engine.train_runs`); each run's rows end in a cache line of their own.
+        """
+        for run in range(first_run, last_run):
+            q_table, second, run_rng = q_tables[run], second_tables[run], run_rngs[run, 0]
+            my_rngs, my_index, my_real = env_rngs[run], state_index[run], state_real[run]
+            my_obs, my_elapsed, my_next = obs[run], elapsed[run], next_actions[run]
+            my_return, n_actions = episode_return[run], q_table.shape[1]
+            keys, acting_row = scratch[run, 0], scratch[run, 1]
+            skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
+            count = n_ended[run]
+            bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
+            env = (first_step % n_envs) - 1  # step t is taken by env t mod E, counted
+            for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
+                env += 1
+                if env == n_envs:
+                    env = 0
+                if step >= bracket_end:
+                    bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
+                s = my_obs[env]
+                if my_next[env] < 0:
+                    explore = _below_epsilon(next_uniform(run_rng), step, schedule, bracket)
+                    acting = q_table[s]
+                    if rule == 3:
+                        for a in range(n_actions):
+                            acting_row[a] = q_table[s, a] + second[s, a]
+                        acting = acting_row
+                    action = _epsilon_greedy(acting, run_rng, keys, explore, random_ties, skips)
                 else:
-                    chosen = _sarsa_action(
-                        q_table[next_obs], run_rng, keys, step + 1, schedule, bracket,
-                        random_ties, skips,
-                    )  # fmt: skip
-                    next_value = q_table[next_obs, chosen]
-                    if not truncated:
-                        my_next[env] = chosen
-            target = reward + gamma * next_value * (1.0 - ends_bootstrap)
-            if update_second:
-                second[s, action] = second[s, action] + alpha * (target - second[s, action])
-            else:
-                q_table[s, action] = q_table[s, action] + alpha * (target - q_table[s, action])
+                    action, my_next[env] = my_next[env], -1
 
-            my_return[env] += reward
-            my_length[env] += 1
-            if terminated or truncated:
-                ended_returns[run, count] = my_return[env]
-                ended_lengths[run, count] = my_length[env]
-                ended_steps[run, count] = step + 1
-                count += 1
-                my_return[env], my_length[env], my_elapsed[env] = 0.0, 0, 0
-                first = _reset(model, my_rngs[env], my_index, env, my_real[env])
-                my_obs[env] = _with_time(model, first, 0)
-            else:
-                my_obs[env] = next_obs
-        n_ended[run] = count
+                raw_next, reward, terminated = _step(
+                    model, my_rngs[env], my_index, env, my_real[env], action
+                )
+                my_elapsed[env] += 1
+                truncated = my_elapsed[env] >= model.max_episode_steps
+                next_obs = _with_time(model, raw_next, my_elapsed[env])
+
+                ends_bootstrap = terminated or (truncated and truncation_is_terminal)
+                # double-q's coin: update the second table, valued by the first (else the reverse)
+                update_second = rule == 3 and next_uniform(run_rng) >= 0.5
+                if rule == 0:
+                    next_value = _max(q_table[next_obs])
+                elif rule == 3:
+                    updated, evaluating = q_table[next_obs], second[next_obs]
+                    if update_second:
+                        updated, evaluating = evaluating, updated
+                    next_value = _double_q_value(
+                        updated, evaluating, run_rng, keys, random_ties, skips[0]
+                    )
+                else:  # sarsa and expected-sarsa look at the policy of the next step
+                    if rule == 2:
+                        next_value = _expected_value(
+                            q_table[next_obs], _epsilon(step + 1, schedule)
+                        )
+                    elif ends_bootstrap:
+                        next_value = 0.0  # no next action: none is drawn
+                    else:
+                        chosen = _sarsa_action(
+                            q_table[next_obs], run_rng, keys, step + 1, schedule, bracket,
+                            random_ties, skips,
+                        )  # fmt: skip
+                        next_value = q_table[next_obs, chosen]
+                        if not truncated:
+                            my_next[env] = chosen
+                target = reward + gamma * next_value * (1.0 - ends_bootstrap)
+                if update_second:
+                    second[s, action] = second[s, action] + alpha * (target - second[s, action])
+                else:
+                    q_table[s, action] = q_table[s, action] + alpha * (target - q_table[s, action])
+
+                my_return[env] += reward
+                if terminated or truncated:
+                    ended_returns[run, count] = my_return[env]
+                    ended_lengths[run, count] = my_elapsed[env]
+                    ended_steps[run, count] = step + 1
+                    count += 1
+                    my_return[env], my_elapsed[env] = 0.0, 0
+                    first = _reset(model, my_rngs[env], my_index, env, my_real[env])
+                    my_obs[env] = _with_time(model, first, 0)
+                else:
+                    my_obs[env] = next_obs
+            n_ended[run] = count
+
+    return train_steps
+
+
+TRAIN_STEPS = {name: _train_steps_for(code) for name, code in RULE_CODES.items()}
+"""``config.update_rule`` -> its compiled training loop, :func:`train_steps` of that rule."""
 
 
 @numba.njit(cache=True, nogil=True, _nrt=False)

@@ -1,6 +1,10 @@
 """The compiled engine is the tutorial's loop: bit for bit on gymnasium's own envs."""
 
 import dataclasses
+import json
+import os
+import subprocess
+import sys
 import threading
 
 import numba
@@ -336,3 +340,41 @@ def test_the_frozenlake8x8_preset_reaches_085_on_five_seeds_at_once():
     success = exact_greedy_return(tabular_model(preset.env.make()), result.best_q_tables)
     assert success.shape == (5,)
     assert np.all(success >= 0.85), success
+
+
+CACHED_RUN = """
+import json, sys
+import numba
+import tabq
+from tabq import engine, kernels, pcg64
+
+env = tabq.EnvConfig("FrozenLake-v1")
+tables = {}
+for rule in sys.argv[1:]:
+    config = tabq.QLearningConfig(n_steps=3_000, update_rule=rule)
+    tables[rule] = engine.train_runs(env, config, seeds=[3], progress=False).q_tables[0].tolist()
+dispatchers = [*kernels.TRAIN_STEPS.values(), *vars(kernels).values(), *vars(pcg64).values()]
+compiled = sum(
+    sum(function.stats.cache_misses.values())
+    for function in dispatchers
+    if isinstance(function, numba.core.registry.CPUDispatcher)
+)
+print(json.dumps({"tables": tables, "compiled": compiled}))
+"""
+
+
+def test_a_second_process_compiles_nothing_and_loads_each_rules_own_loop(tmp_path):
+    def run(*rules):
+        child_env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+        done = subprocess.run(
+            [sys.executable, "-c", CACHED_RUN, *rules],
+            env=child_env, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        return json.loads(done.stdout)
+
+    first = run("q-learning", "sarsa")
+    second = run("sarsa", "q-learning")
+    assert first["compiled"] > 2  # both loops, their helpers
+    assert second["compiled"] == 0
+    assert second["tables"] == first["tables"]
+    assert first["tables"]["sarsa"] != first["tables"]["q-learning"]
