@@ -2,7 +2,8 @@
 
 Each is a frozen dataclass that checks its fields when it is made, and round-trips through
 JSON: ``Preset.from_dict(preset.to_dict()) == preset``. An epsilon schedule is stored with
-its kind (``{"kind": "exponential", ...}``), never guessed from which keys are present.
+its kind (``{"kind": "exponential", ...}``), never guessed from which keys are present; so is
+a scheduled alpha.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ __all__ = ["ENGINES", "TEST_KINDS", "UPDATE_RULES", "CheckpointTest", "Preset", 
 MAX_STEPS = 10**12
 """The largest step budget accepted (about a day at 10M steps/s)."""
 SCHEDULES = {"exponential": ExponentialDecay, "linear": LinearDecay}
-"""Epsilon schedules by the kind a config file names."""
+"""Schedules (of epsilon, or of alpha) by the kind a config file names."""
 UPDATE_RULES = {
     "q-learning": "Q-learning",
     "sarsa": "SARSA",
@@ -33,8 +34,10 @@ UPDATE_RULES = {
 class QLearningConfig:
     """The hyperparameters of tabular Q-learning. Defaults are the blog's FrozenLake run."""
 
-    alpha: float = 0.1
-    """learning rate, in (0, 1]."""
+    alpha: float | ExponentialDecay | LinearDecay = 0.1
+    """learning rate, in (0, 1]; or a schedule of it, ``alpha(t)`` at step t (the schedules of
+    epsilon, with a floor above 0): a step size that decays averages out the noise of the
+    targets that a constant one keeps."""
     gamma: float = 0.99
     """discount factor, in [0, 1]."""
     n_steps: int = 100_000
@@ -56,7 +59,10 @@ class QLearningConfig:
 
     def __post_init__(self) -> None:
         set_field = object.__setattr__  # frozen: store numpy scalars as Python numbers
-        set_field(self, "alpha", check_real("alpha", self.alpha, 0.0, 1.0, low_open=True))
+        if isinstance(self.alpha, (ExponentialDecay, LinearDecay)):
+            check_real("alpha floor", self.alpha.floor, 0.0, 1.0, low_open=True)
+        else:
+            set_field(self, "alpha", check_real("alpha", self.alpha, 0.0, 1.0, low_open=True))
         set_field(self, "gamma", check_real("gamma", self.gamma, 0.0, 1.0))
         set_field(self, "n_steps", check_int("n_steps", self.n_steps, 1, MAX_STEPS))
         set_field(self, "callback_freq", check_int("callback_freq", self.callback_freq, 1))
@@ -75,28 +81,40 @@ class QLearningConfig:
                 f"got {str(self.update_rule)[:40]!r}"
             )
 
+    def alpha_at(self, step: int) -> float:
+        """The learning rate of step ``step``: ``alpha``, or ``alpha(step)`` for a schedule."""
+        return self.alpha if isinstance(self.alpha, float) else self.alpha(step)
+
     def to_dict(self) -> dict:
-        kind = next(name for name, cls in SCHEDULES.items() if isinstance(self.epsilon, cls))
-        return {
-            **dataclasses.asdict(self),
-            "epsilon": {"kind": kind, **dataclasses.asdict(self.epsilon)},
-        }
+        data = dataclasses.asdict(self)
+        for name in ("alpha", "epsilon"):
+            schedule = getattr(self, name)
+            kinds = [kind for kind, cls in SCHEDULES.items() if isinstance(schedule, cls)]
+            if kinds:
+                data[name] = {"kind": kinds[0], **dataclasses.asdict(schedule)}
+        return data
 
     @classmethod
     def from_dict(cls, data) -> QLearningConfig:
         data = dict(check_fields(cls, data, "learning"))
-        if "epsilon" in data:
-            if not isinstance(data["epsilon"], dict):
-                kind = type(data["epsilon"]).__name__
-                raise TypeError(f"epsilon must be a JSON object, got {kind}")
-            schedule = dict(data["epsilon"])
-            kind = schedule.pop("kind", None)
-            if kind not in SCHEDULES:
-                raise ValueError(
-                    f"epsilon kind must be one of {', '.join(SCHEDULES)}, got {str(kind)[:40]!r}"
-                )
-            data["epsilon"] = SCHEDULES[kind](**check_fields(SCHEDULES[kind], schedule, kind))
+        if "epsilon" in data and not isinstance(data["epsilon"], dict):
+            kind = type(data["epsilon"]).__name__
+            raise TypeError(f"epsilon must be a JSON object, got {kind}")
+        for name in ("alpha", "epsilon"):
+            if isinstance(data.get(name), dict):
+                data[name] = _schedule_from_dict(name, data[name])
         return cls(**data)
+
+
+def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay:
+    """The schedule a config file stores for ``name``, as ``{"kind": ..., fields}``."""
+    schedule = dict(data)
+    kind = schedule.pop("kind", None)
+    if kind not in SCHEDULES:
+        raise ValueError(
+            f"{name} kind must be one of {', '.join(SCHEDULES)}, got {str(kind)[:40]!r}"
+        )
+    return SCHEDULES[kind](**check_fields(SCHEDULES[kind], schedule, kind))
 
 
 TEST_KINDS = ("exact", "episodes", "blog")

@@ -33,7 +33,7 @@ from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
 from tabq.learner import TrainResult
 from tabq.pcg64 import generator_states
 from tabq.planning import transition_arrays
-from tabq.policy import ExponentialDecay
+from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
 
 __all__ = [
@@ -142,11 +142,13 @@ def _wrapper(env, wrapper_class):
     return env
 
 
-def _epsilon_arguments(schedule) -> tuple:
-    """The schedule as the compiled ``_epsilon`` takes it, ``(kind, start, parameter,
-    floor, floor_step)``, with the first step from which it returns its floor: the
-    schedule's ``steps_to_floor``, moved a step at a time until the schedule's own
-    floating-point arithmetic agrees."""
+def schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tuple:
+    """A schedule (epsilon's, or alpha's) as the compiled ``_scheduled`` takes it, ``(kind,
+    start, parameter, floor, floor_step)``, with the first step from which it returns its
+    floor: the schedule's ``steps_to_floor``, moved a step at a time until the schedule's own
+    floating-point arithmetic agrees. A constant ``x`` is its floor from step 0."""
+    if isinstance(schedule, float):
+        return 1, schedule, 1.0, schedule, 0
     if isinstance(schedule, ExponentialDecay):
         kind, parameter = 0, float(schedule.factor)
     else:
@@ -257,7 +259,7 @@ def train_runs(
         env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
     kernels.reset_envs(model, env_rngs, state_index, state_real, obs, n_envs)
 
-    epsilon = _epsilon_arguments(config.epsilon)
+    alpha, epsilon = schedule_arguments(config.alpha), schedule_arguments(config.epsilon)
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
     ended_returns = np.zeros((n_runs, chunk))
     ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)
@@ -272,7 +274,7 @@ def train_runs(
         train_steps(
             model, first_run, last_run, n_envs, q_tables, second_tables, next_actions, obs,
             state_index, state_real, elapsed, episode_return, run_rngs, env_rngs, scratch,
-            first_step, length, config.alpha, config.gamma, epsilon, config.random_ties,
+            first_step, length, alpha, config.gamma, epsilon, config.random_ties,
             config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
         )  # fmt: skip
 

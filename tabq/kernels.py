@@ -10,7 +10,7 @@ compiled functions. It is exact Q-learning, every env step followed by its own u
     s', r  = step(s, a)
     target = r                              if terminated (or truncated, with the blog's option)
              r + gamma * max_a' Q(s', a')   otherwise
-    Q(s, a) <- Q(s, a) + alpha * (target - Q(s, a))
+    Q(s, a) <- Q(s, a) + alpha(t) * (target - Q(s, a))    (alpha, or its schedule)
 
 **The update rules.** ``rule`` 0 is Q-learning; 1 SARSA, 2 Expected SARSA and 3 Double
 Q-learning change only the value of s' the target bootstraps from (one function each below:
@@ -398,11 +398,11 @@ def _step_for(model, env_rng, state_index, env, state_real, action):
 
 
 @numba.njit(cache=True, _nrt=False)
-def _epsilon(step, schedule):
-    """The schedules of :mod:`tabq.policy`, ``schedule = (kind, start, parameter, floor,
-    floor_step)``: kind 0 ExponentialDecay (parameter: factor), kind 1 LinearDecay
-    (parameter: n_steps), in the same floating-point operations; from ``floor_step`` on
-    (where the schedule has reached its floor) just the floor."""
+def _scheduled(step, schedule):
+    """A schedule of :mod:`tabq.policy` (epsilon's, or alpha's) at ``step``, ``schedule =
+    (kind, start, parameter, floor, floor_step)``: kind 0 ExponentialDecay (parameter:
+    factor), kind 1 LinearDecay (parameter: n_steps), in the same floating-point operations;
+    from ``floor_step`` on (where the schedule has reached its floor) just the floor."""
     kind, start, parameter, floor, floor_step = schedule
     if step >= floor_step:
         return floor
@@ -419,8 +419,8 @@ _BRACKET_STEPS = 1024
 def _epsilon_bracket(step, schedule):
     """Bounds on epsilon over steps ``step .. step + _BRACKET_STEPS``: a schedule never rises,
     so its values at the two ends, each widened by a relative 1e-12 against rounding."""
-    low = _epsilon(step + _BRACKET_STEPS, schedule) * (1.0 - 1e-12)
-    return low, _epsilon(step, schedule) * (1.0 + 1e-12)
+    low = _scheduled(step + _BRACKET_STEPS, schedule) * (1.0 - 1e-12)
+    return low, _scheduled(step, schedule) * (1.0 + 1e-12)
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -433,7 +433,7 @@ def _below_epsilon(u, step, schedule, bracket):
         return True
     if u >= high:
         return False
-    return u < _epsilon(step, schedule)
+    return u < _scheduled(step, schedule)
 
 
 @numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
@@ -487,7 +487,8 @@ def _train_steps_for(rule):
         env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
         ``elapsed`` (the running episode's length), its return, ``env_rngs``, SARSA's
         ``next_actions`` (the action chosen for the env's next step, -1 if none). Each finished
-        episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``.
+        episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``. ``alpha`` and
+        ``schedule`` (epsilon's) are schedules as :func:`_scheduled` takes them.
 
         It allocates nothing and counts no references (``_nrt=False``: numba's reference counts
         are atomic operations: they took 3.5 times the step itself), and it holds no
@@ -544,7 +545,7 @@ def _train_steps_for(rule):
                 else:  # sarsa and expected-sarsa look at the policy of the next step
                     if rule == 2:
                         next_value = _expected_value(
-                            q_table[next_obs], _epsilon(step + 1, schedule)
+                            q_table[next_obs], _scheduled(step + 1, schedule)
                         )
                     elif ends_bootstrap:
                         next_value = 0.0  # no next action: none is drawn
@@ -557,10 +558,10 @@ def _train_steps_for(rule):
                         if not truncated:
                             my_next[env] = chosen
                 target = reward + gamma * next_value * (1.0 - ends_bootstrap)
-                if update_second:
-                    second[s, action] = second[s, action] + alpha * (target - second[s, action])
-                else:
-                    q_table[s, action] = q_table[s, action] + alpha * (target - q_table[s, action])
+                # alpha(step): a constant alpha is its schedule's floor from step 0
+                step_size = alpha[3] if step >= alpha[4] else _scheduled(step, alpha)
+                updated = second if update_second else q_table
+                updated[s, action] = updated[s, action] + step_size * (target - updated[s, action])
 
                 my_return[env] += reward
                 if terminated or truncated:

@@ -9,7 +9,7 @@ The loop mirrors the series' pseudocode line for line::
         s', r, terminated, truncated = step(a)
         target = r                                if terminated
                  r + gamma * max_a' Q(s', a')     otherwise (a time limit is not a terminal state)
-        Q(s, a) <- Q(s, a) + alpha * (target - Q(s, a))
+        Q(s, a) <- Q(s, a) + alpha(t) * (target - Q(s, a))    (alpha, or its schedule)
         s = reset() if the episode ended, else s'
 
 The TD target and the update are written once, on numpy arrays, in :func:`td_target` and
@@ -178,7 +178,7 @@ def q_learning(
     other_table = np.zeros((n_states, n_actions)) if rule == "double-q" else None
     best_q_table, best_score = q_table.copy(), -np.inf
     episode_returns, episode_lengths, test_steps, test_scores = [], [], [], []
-    alpha, gamma, random_ties = config.alpha, config.gamma, config.random_ties
+    gamma, random_ties = config.gamma, config.random_ties
     n_uniforms = 2 * n_actions + 3 if rule == "double-q" else n_actions + 2
 
     def acting_table():
@@ -231,7 +231,7 @@ def q_learning(
                     updated[next_obs], evaluating[next_obs], uniforms[3 + n_actions :], random_ties
                 )
             target = td_target(reward, next_value, ends_bootstrap, gamma)
-            updated[obs, action] = td_update(updated[obs, action], target, alpha)
+            updated[obs, action] = td_update(updated[obs, action], target, config.alpha_at(step))
 
             episode_return += reward
             episode_length += 1

@@ -52,17 +52,18 @@ def greedy_action(
 
 
 def _check_start_and_floor(schedule) -> None:
-    start = check_real("epsilon start", schedule.start, 0.0, 1.0)
-    floor = check_real("epsilon floor", schedule.floor, 0.0, 1.0)
+    start = check_real("schedule start", schedule.start, 0.0, 1.0)
+    floor = check_real("schedule floor", schedule.floor, 0.0, 1.0)
     object.__setattr__(schedule, "start", start)  # frozen: store Python floats
     object.__setattr__(schedule, "floor", floor)
     if floor > start:
-        raise ValueError(f"epsilon floor must not exceed start, got floor {floor} > start {start}")
+        raise ValueError(f"schedule floor must not exceed start, got floor {floor} > start {start}")
 
 
 @dataclass(frozen=True)
 class ExponentialDecay:
-    """Exploration rate multiplied by ``factor`` each step, down to ``floor``::
+    """A rate multiplied by ``factor`` each step, down to ``floor``: the exploration rate
+    epsilon, or a decaying step size alpha::
 
         epsilon(t) = max(floor, start * factor ** t)
 
@@ -85,7 +86,7 @@ class ExponentialDecay:
 
     def __post_init__(self) -> None:
         _check_start_and_floor(self)
-        factor = check_real("epsilon factor", self.factor, 0.0, 1.0, low_open=True)
+        factor = check_real("schedule factor", self.factor, 0.0, 1.0, low_open=True)
         object.__setattr__(self, "factor", factor)
 
     def __call__(self, step: int) -> float:
@@ -103,7 +104,8 @@ class ExponentialDecay:
 
 @dataclass(frozen=True)
 class LinearDecay:
-    """Exploration rate falling linearly from ``start`` to ``floor`` over ``n_steps`` steps::
+    """A rate falling linearly from ``start`` to ``floor`` over ``n_steps`` steps (epsilon, or
+    a decaying step size alpha)::
 
         epsilon(t) = max(floor, start - (start - floor) * t / n_steps)
 
@@ -121,7 +123,7 @@ class LinearDecay:
 
     def __post_init__(self) -> None:
         _check_start_and_floor(self)
-        object.__setattr__(self, "n_steps", check_int("epsilon n_steps", self.n_steps, 1))
+        object.__setattr__(self, "n_steps", check_int("schedule n_steps", self.n_steps, 1))
 
     def __call__(self, step: int) -> float:
         return max(self.floor, self.start - (self.start - self.floor) * step / self.n_steps)

@@ -48,9 +48,9 @@ def frozen_lake():
     [
         (lambda: QLearningConfig(alpha=True), TypeError, "alpha must be a real number, got bool"),
         (lambda: QLearningConfig(n_steps=2.0), TypeError, "n_steps must be an integer, got float"),
-        (lambda: ExponentialDecay(factor=True), TypeError, "epsilon factor must be a real number"),
-        (lambda: ExponentialDecay(floor=float("nan")), ValueError, "epsilon floor must be a fin"),
-        (lambda: LinearDecay(n_steps=10.0), TypeError, "epsilon n_steps must be an integer"),
+        (lambda: ExponentialDecay(factor=True), TypeError, "schedule factor must be a real number"),
+        (lambda: ExponentialDecay(floor=float("nan")), ValueError, "schedule floor must be a fin"),
+        (lambda: LinearDecay(n_steps=10.0), TypeError, "schedule n_steps must be an integer"),
         (lambda: BlogTest(frozen_lake(), n_steps=2.5), TypeError, "n_steps must be an integer"),
         (
             lambda: record_frames(

@@ -123,6 +123,21 @@ def test_a_linear_schedule_and_a_callback_are_the_scalar_loop_bit_for_bit(update
     np.testing.assert_array_equal(compiled.test_scores[:, 0], scalar.test_scores)
 
 
+@pytest.mark.parametrize("update_rule", UPDATE_RULES)
+@pytest.mark.parametrize(
+    "alpha", [LinearDecay(0.5, 0.02, 4_000), ExponentialDecay(0.5, 0.999, 0.01)], ids=repr
+)
+def test_a_scheduled_alpha_is_the_scalar_loop_bit_for_bit(alpha, update_rule):
+    env_config = ENVS["FrozenLake 4x4"]
+    config = QLearningConfig(alpha=alpha, n_steps=5_000, update_rule=update_rule)
+    scalar = q_learning(env_config.make(), config, seed=4, progress=False)
+    compiled = train_runs(env_config, config, seeds=[4], progress=False)
+    np.testing.assert_array_equal(compiled.q_tables[0], scalar.q_table)
+    constant = dataclasses.replace(config, alpha=0.5)
+    constant = train_runs(env_config, constant, seeds=[4], progress=False)
+    assert not np.array_equal(constant.q_tables[0], scalar.q_table)  # alpha(t) was used
+
+
 def test_the_presets_train_the_same_table_on_both_engines():
     preset = with_learning(get_preset("frozenlake"), n_steps=20_000)
     compiled = train_preset(preset, seed=1, progress=False)

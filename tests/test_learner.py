@@ -10,7 +10,7 @@ from tabq.learner import (
     td_target,
     td_update,
 )
-from tabq.policy import ExponentialDecay
+from tabq.policy import ExponentialDecay, LinearDecay
 
 from .conftest import ChainEnv
 
@@ -41,6 +41,16 @@ def test_q_learning_matches_a_hand_computation(chain_env):
     np.testing.assert_allclose(result.q_table[:, 0], [0.225, 0.75])
     np.testing.assert_array_equal(result.episode_returns, [1.0, 1.0])
     np.testing.assert_array_equal(result.episode_lengths, [2, 2])
+
+
+def test_a_scheduled_alpha_matches_a_hand_computation(chain_env):
+    # The chain above, alpha(t) = max(0.25, 0.5 - 0.25 t / 2): 0.5, 0.375, then 0.25.
+    # Episode 1: Q(0) = 0 + 0.5 * (0 + 0.9 * 0) = 0;               Q(1) = 0.375 * 1 = 0.375
+    # Episode 2: Q(0) = 0 + 0.25 * (0 + 0.9 * 0.375) = 0.084375;  Q(1) = 0.375 + 0.25 * 0.625
+    schedule = LinearDecay(0.5, 0.25, 2)
+    config = QLearningConfig(alpha=schedule, gamma=0.9, n_steps=4, epsilon=NO_EXPLORATION)
+    result = q_learning(chain_env, config, seed=0, progress=False)
+    np.testing.assert_allclose(result.q_table[:, 0], [0.084375, 0.53125])
 
 
 def test_truncation_bootstraps_by_default(forever_env_one_step):
@@ -123,6 +133,12 @@ def test_an_all_zero_start_finds_the_goal_only_with_random_ties(random_ties, rea
         ({"n_steps": 2.5}, TypeError, "n_steps must be an integer, got float 2.5"),
         ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str '0.1'"),
         ({"callback_freq": 0}, ValueError, "callback_freq must be an integer >= 1, got 0"),
+        (
+            {"alpha": LinearDecay(0.5, 0.0, 100)},
+            ValueError,
+            r"alpha floor must be a finite number in \(0.0, 1.0\], got 0.0",
+        ),
+        ({"alpha": None}, TypeError, "alpha must be a real number, got NoneType None"),
     ],
 )
 def test_bad_hyperparameters_are_refused(kwargs, error, message):

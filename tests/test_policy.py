@@ -61,11 +61,11 @@ def test_the_blogs_schedule_reaches_its_floor_after_46051_steps():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"start": 1.5}, r"epsilon start must be a finite number in \[0.0, 1.0\], got 1.5"),
-        ({"floor": -0.1}, r"epsilon floor must be a finite number in \[0.0, 1.0\], got -0.1"),
-        ({"factor": 0.0}, r"epsilon factor must be a finite number in \(0.0, 1.0\], got 0.0"),
-        ({"factor": 1.01}, r"epsilon factor must be a finite number in \(0.0, 1.0\], got 1.01"),
-        ({"start": 0.1, "floor": 0.5}, "epsilon floor must not exceed start"),
+        ({"start": 1.5}, r"schedule start must be a finite number in \[0.0, 1.0\], got 1.5"),
+        ({"floor": -0.1}, r"schedule floor must be a finite number in \[0.0, 1.0\], got -0.1"),
+        ({"factor": 0.0}, r"schedule factor must be a finite number in \(0.0, 1.0\], got 0.0"),
+        ({"factor": 1.01}, r"schedule factor must be a finite number in \(0.0, 1.0\], got 1.01"),
+        ({"start": 0.1, "floor": 0.5}, "schedule floor must not exceed start"),
     ],
 )
 def test_bad_schedules_are_refused(kwargs, message):
@@ -81,9 +81,9 @@ def test_linear_decay_follows_its_formula():
 
 
 def test_linear_decay_refuses_bad_input():
-    with pytest.raises(ValueError, match="epsilon n_steps must be an integer >= 1, got 0"):
+    with pytest.raises(ValueError, match="schedule n_steps must be an integer >= 1, got 0"):
         LinearDecay(n_steps=0)
-    with pytest.raises(ValueError, match="epsilon floor must not exceed start"):
+    with pytest.raises(ValueError, match="schedule floor must not exceed start"):
         LinearDecay(start=0.1, floor=0.5)
 
 

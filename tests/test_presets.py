@@ -7,8 +7,8 @@ import pytest
 
 from tabq.config import CheckpointTest, Preset
 from tabq.planning import exact_greedy_return, optimal_return, tabular_model
-from tabq.policy import LinearDecay
-from tabq.presets import PRESETS, get_preset, train_preset, train_runs
+from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.presets import PRESETS, get_preset, train_preset, train_runs, with_learning
 from tabq.wrappers import gaussian_kernel_torques
 
 
@@ -48,6 +48,13 @@ def test_a_linear_schedule_round_trips_as_linear():
     )
     restored = json_round_trip(preset)
     assert restored == preset and isinstance(restored.learning.epsilon, LinearDecay)
+
+
+def test_a_scheduled_alpha_round_trips_as_its_kind():
+    preset = with_learning(get_preset("frozenlake"), alpha=ExponentialDecay(0.5, 0.999, 0.01))
+    restored = json_round_trip(preset)
+    assert restored == preset and isinstance(restored.learning.alpha, ExponentialDecay)
+    assert preset.to_dict()["learning"]["alpha"]["kind"] == "exponential"
 
 
 def test_an_unknown_test_kind_is_refused():
