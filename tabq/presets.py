@@ -15,7 +15,7 @@ from tabq.engine import RunsResult
 from tabq.envs import EnvConfig
 from tabq.evaluation import TEST_SEED, ExactTest
 from tabq.learner import TrainResult, q_learning
-from tabq.policy import ExponentialDecay
+from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import gaussian_kernel_torques
 
@@ -112,23 +112,24 @@ PRESETS: dict[str, Preset] = {
         ),
         Preset(
             name="pendulum",
-            description="Pendulum-v1 tuned: angle/velocity in 71x61 bins, 9 kernel torques, "
-            "alpha 0.1, gamma 0.99, epsilon x0.9999999 a step to 0.05, 80M steps, "
-            "bootstrapping on truncation, best of 10 tests of 500 episodes",
+            description="Pendulum-v1 tuned: angle/velocity in 91x81 bins, 7 kernel torques, "
+            "alpha 0.2 falling linearly to 0.01 at the last step, gamma 0.99, epsilon "
+            "x0.99999995 a step to 0.05, 80M steps, bootstrapping on truncation, the final "
+            "table kept (no checkpoint test)",
             env=EnvConfig(
                 "Pendulum-v1",
                 angle_features=True,
-                bins=(71, 61),
-                actions=tuple(gaussian_kernel_torques(9, sigma=0.5).round(6).tolist()),
+                bins=(91, 81),
+                actions=tuple(gaussian_kernel_torques(7, sigma=0.5).round(6).tolist()),
             ),
             learning=QLearningConfig(
-                alpha=0.1,
+                alpha=LinearDecay(0.2, 0.01, 80_000_000),
                 gamma=0.99,
                 n_steps=80_000_000,
-                epsilon=ExponentialDecay(1.0, 0.9999999, 0.05),
+                epsilon=ExponentialDecay(1.0, 0.99999995, 0.05),
                 callback_freq=8_000_000,
             ),
-            test=CheckpointTest("episodes", length=500),
+            test=CheckpointTest(None),
             engine="compiled",
         ),
         Preset(
