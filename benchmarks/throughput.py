@@ -12,7 +12,10 @@ For each env, interleaved and repeated (the median is reported: the machine is s
 - tabq scalar: ``tabq.q_learning`` on the same gymnasium env (test off, no progress bar);
 - tabq compiled R=1: ``tabq.engine.train_runs``, one run (one core), 200x the steps (at
   20x, 1M steps took 50 ms on FrozenLake and its fixed costs showed);
-- tabq compiled R=2: two runs at once (two cores), 200x the steps each.
+- tabq compiled R=2: two runs at once (two cores, two threads of one process), 200x the steps
+  each;
+- tabq compiled, 2 processes: the same two runs, one in each of two worker processes (one
+  process per core), started warm, so that the row compares the two ways to use the cores.
 
 FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use the blog's
 discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
@@ -23,10 +26,12 @@ steps/s on FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import statistics
 import time
 from collections import defaultdict
+from concurrent.futures import ProcessPoolExecutor
 
 import gymnasium as gym
 import numpy as np
@@ -114,13 +119,20 @@ def bare_loop(make_env, n_steps: int, seed: int) -> None:
             env.reset()
 
 
-def loops(env_name: str, n_steps: int) -> dict:
-    """name -> (function of seed, environment steps it takes)."""
+def compiled_env_of(env_name: str) -> tabq.EnvConfig:
+    """The env the compiled engine runs: the 8x8 lake, or the ``pendulum`` preset's env."""
+    if env_name == "frozenlake":
+        return tabq.EnvConfig("FrozenLake8x8-v1")
+    return tabq.get_preset("pendulum").env
+
+
+def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
+    """name -> (function of seed, environment steps it takes); ``pool`` holds the worker
+    processes."""
     config = tabq.QLearningConfig(n_steps=n_steps, callback_freq=n_steps)
     if env_name == "frozenlake":
         make_raw = make_discrete = lambda: gym.make("FrozenLake8x8-v1")  # noqa: E731
         key, actions = blog_key_frozenlake, list(range(4))
-        compiled_env = tabq.EnvConfig("FrozenLake8x8-v1")
     else:
         make_raw = lambda: gym.make("Pendulum-v1")  # noqa: E731
         key, actions = blog_key_pendulum, [np.array([t], np.float32) for t in TORQUES]
@@ -128,8 +140,7 @@ def loops(env_name: str, n_steps: int) -> dict:
         def make_discrete():
             return DiscreteActions(DiscretizeBox(gym.make("Pendulum-v1"), PENDULUM_BINS), TORQUES)
 
-        compiled_env = tabq.get_preset("pendulum").env
-
+    compiled_env = compiled_env_of(env_name)
     result = {
         "bare env.step": (lambda seed: bare_loop(make_raw, n_steps, seed), n_steps),
         "blog": (lambda seed: blog_loop(make_raw, key, actions, n_steps, seed), n_steps),
@@ -151,18 +162,44 @@ def loops(env_name: str, n_steps: int) -> dict:
             tabq.engine.train_runs(compiled_env, compiled_config, seeds=seeds, progress=False)
 
         result[f"tabq compiled R={n_runs}"] = (run, compiled_config.n_steps * n_runs)
+
+    def in_processes(seed):
+        runs = [
+            pool.submit(train_compiled, compiled_env, compiled_config, seed + k)
+            for k in range(max(RUNS))
+        ]
+        for finished in runs:
+            finished.result()  # (waits; raises a worker's error)
+
+    result[f"tabq compiled, {max(RUNS)} processes"] = (
+        in_processes,
+        compiled_config.n_steps * max(RUNS),
+    )
     return result
+
+
+def train_compiled(env_config, config, seed: int) -> None:
+    """One compiled run, as a worker process runs it."""
+    tabq.engine.train_runs(env_config, config, seeds=[seed], progress=False)
 
 
 def measure(env_name: str, n_steps: int, n_repeats: int) -> dict[str, float]:
     """Median env steps per second of every loop, interleaved over ``n_repeats`` rounds."""
-    measured = loops(env_name, n_steps)
-    rates = {name: [] for name in measured}
-    for repeat in range(n_repeats):
-        for name, (loop, total_steps) in measured.items():
-            started = time.perf_counter()
-            loop(repeat)
-            rates[name].append(total_steps / (time.perf_counter() - started))
+    with ProcessPoolExecutor(
+        max(RUNS),
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=train_compiled,  # each worker compiles (or loads) before any clock starts
+        initargs=(compiled_env_of(env_name), tabq.QLearningConfig(n_steps=1_000), 0),
+    ) as pool:
+        for started in [pool.submit(time.sleep, 0) for _ in range(max(RUNS))]:
+            started.result()  # (two tasks at once: both workers start, and warm up)
+        measured = loops(env_name, n_steps, pool)
+        rates = {name: [] for name in measured}
+        for repeat in range(n_repeats):
+            for name, (loop, total_steps) in measured.items():
+                started = time.perf_counter()
+                loop(repeat)
+                rates[name].append(total_steps / (time.perf_counter() - started))
     return {name: statistics.median(values) for name, values in rates.items()}
 
 
