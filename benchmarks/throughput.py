@@ -19,8 +19,9 @@ For each env, interleaved and repeated (the median is reported: the machine is s
 
 FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use the blog's
 discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
-runs the `pendulum` preset's env (angle and velocity bins, 9 kernel torques). Targets: 30M
-steps/s on FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
+runs the `pendulum` preset's angle features in the targets' 51 x 41 bins with 9 kernel torques.
+Targets: 30M steps/s on
+FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
 """
 
 from __future__ import annotations
@@ -120,10 +121,15 @@ def bare_loop(make_env, n_steps: int, seed: int) -> None:
 
 
 def compiled_env_of(env_name: str) -> tabq.EnvConfig:
-    """The env the compiled engine runs: the 8x8 lake, or the ``pendulum`` preset's env."""
+    """The env the compiled engine runs: the 8x8 lake, or Pendulum in the targets' bins."""
     if env_name == "frozenlake":
         return tabq.EnvConfig("FrozenLake8x8-v1")
-    return tabq.get_preset("pendulum").env
+    return tabq.EnvConfig(
+        "Pendulum-v1",
+        angle_features=True,
+        bins=(51, 41),
+        actions=tuple(gaussian_kernel_torques(9, sigma=0.5).tolist()),
+    )
 
 
 def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
