@@ -250,14 +250,13 @@ def train_runs(
     run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
     scratch = per_run_rows(n_runs, (2, model.n_actions))  # tie keys, double-q's acting row
     env_rngs = per_run_rows(n_runs, (n_envs, 4), np.uint64)
-    obs = per_run_rows(n_runs, (n_envs,), np.int64)
+    obs = per_run_rows(n_runs, (n_envs,), np.int64, -1)  # -1: not started (the loop starts it)
     state_index = per_run_rows(n_runs, (n_envs,), np.int64)
     state_real = per_run_rows(n_runs, (n_envs, kernels.PENDULUM_STATE_SIZE))
     elapsed = per_run_rows(n_runs, (n_envs,), np.int64)
     episode_return = per_run_rows(n_runs, (n_envs,))
     for run, seed in enumerate(seeds):
         env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
-    kernels.reset_envs(model, env_rngs, state_index, state_real, obs, n_envs)
 
     alpha, epsilon = schedule_arguments(config.alpha), schedule_arguments(config.epsilon)
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
@@ -414,39 +413,30 @@ class BlogTestRuns:
         seeds = [check_int("seed", seed, 0) for seed in seeds]
         self._model = env_model(env_config)
         n_runs, n_real = len(seeds), kernels.PENDULUM_STATE_SIZE
-        # each run's test env, at [r, 0]: its generators, state, observation, tie keys
+        # each run's test env, at [r, 0]: its generators, state, tie keys
         self._env_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
         self._env_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
         self._tie_rngs = self._env_rngs.copy()
         self._state_index = per_run_rows(n_runs, (1,), np.int64)
         self._state_real = per_run_rows(n_runs, (1, n_real))
-        self._obs = per_run_rows(n_runs, (1,), np.int64)
         self._keys = per_run_rows(n_runs, (1, self._model.n_actions))
-        self._reset()
-
-    def _reset(self) -> None:
-        """Start a new episode on every test env."""
-        kernels.reset_envs(
-            self._model, self._env_rngs, self._state_index, self._state_real, self._obs, 1
-        )
+        self.n_runs = n_runs
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
-        shape = (len(self._obs), self._model.n_states, self._model.n_actions)
+        shape = (self.n_runs, self._model.n_states, self._model.n_actions)
         check_q_table(q_tables, shape[1:], stacked=True)
         if q_tables.shape != shape:
             raise ValueError(f"q_tables must have shape {shape}, got {q_tables.shape}")
         tables = np.ascontiguousarray(q_tables, dtype=np.float64)
-        finished = np.zeros((len(self._obs), self.n_steps))
-        n_finished = np.zeros(len(self._obs), dtype=np.int64)
+        finished = np.zeros((self.n_runs, self.n_steps))
+        n_finished = np.zeros(self.n_runs, dtype=np.int64)
         on_threads(
-            len(self._obs),
+            self.n_runs,
             lambda _, first, last: kernels.blog_test_steps(
                 self._model, tables, self._env_rngs, self._tie_rngs, self._state_index,
-                self._state_real, self._obs, self._keys, self.n_steps, finished, n_finished,
-                first, last,
+                self._state_real, self._keys, self.n_steps, finished, n_finished, first, last,
             ),
         )  # fmt: skip
-        self._reset()  # the next test starts a new episode
         # as BlogTest: the mean of the finished episodes' returns, NaN if none finished
         rows = zip(finished, n_finished, strict=True)
         return np.array([np.mean(row[:count]) if count else np.nan for row, count in rows])

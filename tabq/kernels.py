@@ -109,9 +109,10 @@ _DT = 0.05  # Pendulum-v1's time step and maximal speed
 _MAX_SPEED = 8.0
 
 # Every compiled function here counts no references (``_nrt=False``, see :func:`train_steps`).
-# Those a step runs every time are inlined into the loops (``inline="always"``); the rest are
-# calls, which compile once instead of at every site (a first call on a fresh cache: Pendulum's
-# loop 11.0 s, with them all inlined 13.1 s; the step's time the same).
+# Those a step runs every time, and epsilon's bracket (one call site), are inlined into the
+# loops (``inline="always"``); the rest are calls, which compile once instead of at every site
+# (a first call on a fresh cache: Pendulum's loop 11.0 s, with them all inlined 13.1 s; the
+# step's time the same).
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -415,7 +416,7 @@ _BRACKET_STEPS = 1024
 """The steps over which :func:`_epsilon_bracket` bounds epsilon."""
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, inline="always")
 def _epsilon_bracket(step, schedule):
     """Bounds on epsilon over steps ``step .. step + _BRACKET_STEPS``: a schedule never rises,
     so its values at the two ends, each widened by a relative 1e-12 against rounding."""
@@ -423,7 +424,7 @@ def _epsilon_bracket(step, schedule):
     return low, _scheduled(step, schedule) * (1.0 + 1e-12)
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, inline="always")
 def _below_epsilon(u, step, schedule, bracket):
     """``u < epsilon(step)``, decided by the bracket when ``u`` falls outside it (an
     exponential schedule's ``factor ** step`` costs more than the rest of a step), else by
@@ -486,7 +487,9 @@ def _train_steps_for(rule):
         ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); or per
         env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
         ``elapsed`` (the running episode's length), its return, ``env_rngs``, SARSA's
-        ``next_actions`` (the action chosen for the env's next step, -1 if none). Each finished
+        ``next_actions`` (the action chosen for the env's next step, -1 if none). An env whose
+        ``obs`` is -1 has not started: the loop first starts its first episode (as
+        ``env.reset(seed=...)`` does, its generator seeded so). Each finished
         episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``. ``alpha`` and
         ``schedule`` (epsilon's) are schedules as :func:`_scheduled` takes them.
 
@@ -503,6 +506,10 @@ def _train_steps_for(rule):
             keys, acting_row = scratch[run, 0], scratch[run, 1]
             skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
             count = n_ended[run]
+            for env in range(n_envs):  # an env not started yet (obs -1) starts its first episode
+                if my_obs[env] < 0:
+                    first = _reset(model, my_rngs[env], my_index, env, my_real[env])
+                    my_obs[env] = _with_time(model, first, 0)
             bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
             env = (first_step % n_envs) - 1  # step t is taken by env t mod E, counted
             for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
@@ -611,19 +618,19 @@ def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, la
 
 
 @numba.njit(cache=True, nogil=True, _nrt=False)
-def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real, obs, keys,
+def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real, keys,
                     n_steps, finished_returns, n_finished, first_run, last_run):  # fmt: skip
     """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test env
     (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, state ``state_index[r]``,
-    ``state_real[r, 0]``, observation ``obs[r, 0]``, tie keys ``keys[r, 0]``): ``n_steps``
-    greedy steps, the return of each episode that finishes written to ``finished_returns[r]``
-    (their number to ``n_finished[r]``). The caller then resets the envs (:func:`reset_envs`),
-    so that the next test starts a new episode."""
+    ``state_real[r, 0]``, tie keys ``keys[r, 0]``): a new episode, then ``n_steps`` greedy
+    steps, the return of each episode that finishes written to ``finished_returns[r]`` (their
+    number to ``n_finished[r]``)."""
     for run in range(first_run, last_run):
         env_rng, tie_rng, real = env_rngs[run, 0], tie_rngs[run, 0], state_real[run, 0]
         my_index, my_keys = state_index[run], keys[run, 0]
         skip_keys = skip_map(tie_rng, my_keys.size)
-        current, total, elapsed, count = obs[run, 0], 0.0, 0, 0
+        current = _with_time(model, _reset(model, env_rng, my_index, 0, real), 0)
+        total, elapsed, count = 0.0, 0, 0
         for _ in range(n_steps):
             action = _greedy_drawing(q_tables[run, current], tie_rng, my_keys, True, skip_keys)
             raw_next, reward, terminated = _step(model, env_rng, my_index, 0, real, action)
@@ -636,13 +643,3 @@ def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real
                 raw_next = _reset(model, env_rng, my_index, 0, real)
             current = _with_time(model, raw_next, elapsed)
         n_finished[run] = count
-
-
-@numba.njit(cache=True, _nrt=False)
-def reset_envs(model, env_rngs, state_index, state_real, obs, n_envs):
-    """Start the first episode of envs ``[r, :n_envs]`` of every run ``r`` (as
-    ``env.reset(seed=...)`` does), in place; the arrays as in :func:`train_steps`."""
-    for run in range(obs.shape[0]):
-        for env in range(n_envs):
-            first = _reset(model, env_rngs[run, env], state_index[run], env, state_real[run, env])
-            obs[run, env] = _with_time(model, first, 0)
