@@ -214,12 +214,20 @@ def test_a_recording_with_too_many_frames_is_refused(tmp_path, capsys):
     assert not (tmp_path / "a.gif").exists()
 
 
+def interrupt_as_a_terminal_does():
+    """Ctrl-C's default disposition in the child, as a terminal's shell gives it. A shell
+    without job control starts background commands with SIGINT ignored, and Python then leaves
+    it ignored: run from such a job, the child would train on, deaf to the interrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("signal_number", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupted_training_says_so_and_writes_nothing(tmp_path, signal_number):
     process = subprocess.Popen(
         [sys.executable, "-m", "tabq", "train", "pendulum", "--out", str(tmp_path / "run.npz")],
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=interrupt_as_a_terminal_does,
     )
     # wait for the progress bar: training has begun (read as it comes: its first line is short)
     seen = ""
