@@ -20,8 +20,7 @@ For each env, interleaved and repeated (the median is reported: the machine is s
 FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use the blog's
 discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
 runs the `pendulum` preset's angle features in the targets' 51 x 41 bins with 9 kernel torques.
-Targets: 30M steps/s on
-FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
+Targets: 30M steps/s on FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
 """
 
 from __future__ import annotations

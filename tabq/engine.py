@@ -142,7 +142,7 @@ def _wrapper(env, wrapper_class):
     return env
 
 
-def schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tuple:
+def _schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tuple:
     """A schedule (epsilon's, or alpha's) as the compiled ``_scheduled`` takes it, ``(kind,
     start, parameter, floor, floor_step)``, with the first step from which it returns its
     floor: the schedule's ``steps_to_floor``, moved a step at a time until the schedule's own
@@ -258,7 +258,7 @@ def train_runs(
     for run, seed in enumerate(seeds):
         env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
 
-    alpha, epsilon = schedule_arguments(config.alpha), schedule_arguments(config.epsilon)
+    alpha, epsilon = _schedule_arguments(config.alpha), _schedule_arguments(config.epsilon)
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
     ended_returns = np.zeros((n_runs, chunk))
     ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)

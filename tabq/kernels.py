@@ -31,7 +31,8 @@ is seeded with the run's seed, env ``j >= 1`` with the ``j``-th child of
 ``SeedSequence(seed)``. ``R`` runs (seeds) train in parallel on the cores: Python threads,
 each stepping a block of runs in a compiled call that holds no lock; each run's table
 depends on its own seed alone. (numba's ``prange`` ran as fast, but its compiler passes took
-two thirds of a first call's 22 s; the loop without them compiles in about 9.)
+two thirds of a first call's 22 s; without them a first call on a transition table compiles in
+5.3 s.)
 """
 
 from __future__ import annotations
