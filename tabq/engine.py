@@ -240,7 +240,6 @@ def train_runs(
     q_tables = np.zeros((n_runs, model.n_states, model.n_actions))
     # double-q's second tables (a placeholder for the other rules); it acts on their mean
     second_tables = np.zeros_like(q_tables) if double_q else np.zeros((n_runs, 1, 1))
-    next_actions = per_run_rows(n_runs, (n_envs,), np.int64, -1)  # sarsa's chosen actions
 
     def acting_tables():
         return (q_tables + second_tables) / 2 if double_q else q_tables
@@ -249,14 +248,17 @@ def train_runs(
     run_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
     run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
     scratch = per_run_rows(n_runs, (2, model.n_actions))  # tie keys, double-q's acting row
-    env_rngs = per_run_rows(n_runs, (n_envs, 4), np.uint64)
-    obs = per_run_rows(n_runs, (n_envs,), np.int64, -1)  # -1: not started (the loop starts it)
-    state_index = per_run_rows(n_runs, (n_envs,), np.int64)
-    state_real = per_run_rows(n_runs, (n_envs, kernels.PENDULUM_STATE_SIZE))
-    elapsed = per_run_rows(n_runs, (n_envs,), np.int64)
-    episode_return = per_run_rows(n_runs, (n_envs,))
+    envs = kernels.EnvStates(
+        obs=per_run_rows(n_runs, (n_envs,), np.int64, -1),  # -1: not started (the loop starts it)
+        raw_obs=per_run_rows(n_runs, (n_envs,), np.int64),
+        real=per_run_rows(n_runs, (n_envs, kernels.PENDULUM_STATE_SIZE)),
+        elapsed=per_run_rows(n_runs, (n_envs,), np.int64),
+        returns=per_run_rows(n_runs, (n_envs,)),
+        next_actions=per_run_rows(n_runs, (n_envs,), np.int64, -1),
+        rngs=per_run_rows(n_runs, (n_envs, 4), np.uint64),
+    )
     for run, seed in enumerate(seeds):
-        env_rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
+        envs.rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
 
     alpha, epsilon = _schedule_arguments(config.alpha), _schedule_arguments(config.epsilon)
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
@@ -271,9 +273,8 @@ def train_runs(
 
     def train_block(_, first_run, last_run, first_step, length):
         train_steps(
-            model, first_run, last_run, n_envs, q_tables, second_tables, next_actions, obs,
-            state_index, state_real, elapsed, episode_return, run_rngs, env_rngs, scratch,
-            first_step, length, alpha, config.gamma, epsilon, config.random_ties,
+            model, first_run, last_run, n_envs, q_tables, second_tables, envs, run_rngs,
+            scratch, first_step, length, alpha, config.gamma, epsilon, config.random_ties,
             config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
         )  # fmt: skip
 
@@ -361,14 +362,13 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
     returns = np.zeros((len(stacked), n_episodes))
     tables = np.ascontiguousarray(stacked, dtype=np.float64)
     n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state, tie keys
-    state_index = per_run_rows(n_blocks, (1,), np.int64)
     state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
     keys = per_run_rows(n_blocks, (1, model.n_actions))
     on_threads(
         returns.size,
         lambda block, first, last: kernels.greedy_episodes(
-            model, tables, env_rngs, tie_rngs, returns, first, last, state_index[block],
-            state_real[block, 0], keys[block, 0],
+            model, tables, env_rngs, tie_rngs, returns, first, last, state_real[block, 0],
+            keys[block, 0],
         ),
     )  # fmt: skip
     return returns if q_tables.ndim == 3 else returns[0]
@@ -417,7 +417,6 @@ class BlogTestRuns:
         self._env_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
         self._env_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
         self._tie_rngs = self._env_rngs.copy()
-        self._state_index = per_run_rows(n_runs, (1,), np.int64)
         self._state_real = per_run_rows(n_runs, (1, n_real))
         self._keys = per_run_rows(n_runs, (1, self._model.n_actions))
         self.n_runs = n_runs
@@ -433,8 +432,8 @@ class BlogTestRuns:
         on_threads(
             self.n_runs,
             lambda _, first, last: kernels.blog_test_steps(
-                self._model, tables, self._env_rngs, self._tie_rngs, self._state_index,
-                self._state_real, self._keys, self.n_steps, finished, n_finished, first, last,
+                self._model, tables, self._env_rngs, self._tie_rngs, self._state_real,
+                self._keys, self.n_steps, finished, n_finished, first, last,
             ),
         )  # fmt: skip
         # as BlogTest: the mean of the finished episodes' returns, NaN if none finished

@@ -44,11 +44,12 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic, overload
 
-from tabq.pcg64 import next_uniform, skip, skip_map
+from tabq.pcg64 import as_generator, next_uniform, skip, skip_map, store_generator
 
 __all__ = [
     "PENDULUM_STATE_SIZE",
     "RULE_CODES",
+    "EnvStates",
     "PendulumModel",
     "TableModel",
     "blog_test_steps",
@@ -150,9 +151,10 @@ def _expected_value(q_row, epsilon):
 
 @numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
 def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties, skip_keys):
-    """Double Q-learning's value of s': ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the next
-    ``n_actions`` uniforms of ``rng``."""
-    return q_evaluate_row[_greedy_drawing(q_update_row, rng, keys, random_ties, skip_keys)]
+    """(Double Q-learning's value of s', ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the
+    next ``n_actions`` uniforms of ``rng``; ``rng`` stepped past them)."""
+    action, rng = _greedy_drawing(q_update_row, rng, keys, random_ties, skip_keys)
+    return q_evaluate_row[action], rng
 
 
 @numba.njit(cache=True, inline="always")
@@ -171,41 +173,39 @@ def _tied_argmax(q_row, random_ties):
 
 @numba.njit(cache=True, _nrt=False)  # a call: it runs only on ties
 def _drawn_ties(q_row, rng, keys):
-    """:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys."""
+    """(:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys,
+    ``rng`` stepped past them)."""
     for k in range(q_row.size):
-        keys[k] = next_uniform(rng)
-    return _greedy(q_row, keys)
+        keys[k], rng = next_uniform(rng)
+    return _greedy(q_row, keys), rng
 
 
 @numba.njit(cache=True, _nrt=False)
 def _greedy_drawing(q_row, rng, keys, random_ties, skip_keys):
-    """:func:`_greedy` on the next ``n_actions`` uniforms of ``rng``: they are drawn only if
-    there is a tie to break, else skipped by ``skip_keys`` (their :func:`skip_map`); the
-    generator ends in the same state either way."""
+    """(:func:`_greedy` on the next ``n_actions`` uniforms of ``rng``, ``rng`` stepped past
+    them): they are drawn only if there is a tie to break, else skipped by ``skip_keys``
+    (their :func:`skip_map`); the generator ends in the same state either way."""
     best, tied = _tied_argmax(q_row, random_ties)
     if not tied:
-        skip(rng, skip_keys)
-        return best
+        return best, skip(rng, skip_keys)
     return _drawn_ties(q_row, rng, keys)
 
 
 @numba.njit(cache=True, inline="always")
 def _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips):
-    """ε-greedy on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning` reads its
-    own: the caller drew the first and decided ``explore`` (it is below epsilon); a uniformly
-    random action if so (the second uniform picks it), else :func:`_greedy` with the rest as
-    tie keys. Unread uniforms are skipped: ``skips`` holds the skip maps of ``n_actions`` and
-    of ``n_actions + 1`` uniforms."""
+    """(ε-greedy's action on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning`
+    reads its own; ``rng`` stepped past them): the caller drew the first and decided
+    ``explore`` (it is below epsilon); a uniformly random action if so (the second uniform
+    picks it), else :func:`_greedy` with the rest as tie keys. Unread uniforms are skipped:
+    ``skips`` holds the skip maps of ``n_actions`` and of ``n_actions + 1`` uniforms."""
     skip_keys, skip_all = skips
     if explore:
-        action = int(next_uniform(rng) * q_row.size)
-        skip(rng, skip_keys)
-        return action
+        u, rng = next_uniform(rng)
+        return int(u * q_row.size), skip(rng, skip_keys)
     best, tied = _tied_argmax(q_row, random_ties)
     if not tied:
-        skip(rng, skip_all)
-        return best
-    next_uniform(rng)  # the random action's uniform, unread
+        return best, skip(rng, skip_all)
+    _, rng = next_uniform(rng)  # the random action's uniform, unread
     return _drawn_ties(q_row, rng, keys)
 
 
@@ -330,41 +330,40 @@ def _with_time(model, obs, elapsed):
     return obs * model.time_buckets + bucket
 
 
-def _table_reset(model, env_rng, state_index, env, state_real):
-    state_index[env] = _categorical(
-        model.initial_cumulative, model.initial_cumulative.size, next_uniform(env_rng)
-    )
-    return state_index[env]
+def _table_reset(model, rng, state_real):
+    u, rng = next_uniform(rng)
+    return _categorical(model.initial_cumulative, model.initial_cumulative.size, u), rng
 
 
-def _pendulum_reset(model, env_rng, state_index, env, state_real):
-    state_real[0] = -np.pi + 2.0 * np.pi * next_uniform(env_rng)
-    state_real[1] = -1.0 + 2.0 * next_uniform(env_rng)
-    return _pendulum_obs(model, state_real)
+def _pendulum_reset(model, rng, state_real):
+    u_theta, rng = next_uniform(rng)
+    u_theta_dot, rng = next_uniform(rng)
+    state_real[0] = -np.pi + 2.0 * np.pi * u_theta
+    state_real[1] = -1.0 + 2.0 * u_theta_dot
+    return _pendulum_obs(model, state_real), rng
 
 
-def _reset(model, env_rng, state_index, env, state_real):
-    """Start env ``env``'s new episode (a toy-text env's state is ``state_index[env]``, the
-    pendulum's ``state_real``); returns its first (raw) observation. Compiled only: a
-    :class:`TableModel` runs ``_table_reset``, a :class:`PendulumModel` ``_pendulum_reset``."""
+def _reset(model, rng, state_real):
+    """Start a new episode of an env, its transitions' generator ``rng``: returns (its first
+    raw observation, ``rng`` stepped). A toy-text env's state is its raw observation; a
+    pendulum's is ``state_real``, set here. Compiled only: a :class:`TableModel` runs
+    ``_table_reset``, a :class:`PendulumModel` ``_pendulum_reset``."""
     raise NotImplementedError("compiled code only")
 
 
 @overload(_reset)  # a call: an episode starts once in many steps
-def _reset_for(model, env_rng, state_index, env, state_real):
+def _reset_for(model, rng, state_real):
     return _pendulum_reset if model.instance_class is PendulumModel else _table_reset
 
 
-def _table_step(model, env_rng, state_index, env, state_real, action):
-    s = state_index[env]
-    k = _categorical(
-        model.cumulative[s, action], model.n_outcomes[s, action], next_uniform(env_rng)
-    )
-    state_index[env] = model.next_states[s, action, k]
-    return state_index[env], model.rewards[s, action, k], model.terminated[s, action, k]
+def _table_step(model, rng, state, state_real, action):
+    u, rng = next_uniform(rng)
+    k = _categorical(model.cumulative[state, action], model.n_outcomes[state, action], u)
+    outcome = (state, action, k)
+    return model.next_states[outcome], model.rewards[outcome], model.terminated[outcome], rng
 
 
-def _pendulum_step(model, env_rng, state_index, env, state_real, action):
+def _pendulum_step(model, rng, state, state_real, action):
     theta, theta_dot = state_real[0], state_real[1]
     costs = (
         _square(state_real[3], model.two)  # normalize(theta)^2
@@ -375,13 +374,14 @@ def _pendulum_step(model, env_rng, state_index, env, state_real, action):
     new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
     state_real[0] = theta + new_theta_dot * _DT
     state_real[1] = new_theta_dot
-    return _pendulum_obs(model, state_real), -costs, False
+    return _pendulum_obs(model, state_real), -costs, False, rng
 
 
-def _step(model, env_rng, state_index, env, state_real, action):
-    """One step of env ``env`` in place (its state as in :func:`_reset`); returns (raw next
-    observation, reward, terminated). Compiled only, ``_table_step`` or ``_pendulum_step`` by
-    the model's type.
+def _step(model, rng, state, state_real, action):
+    """One step of an env from its raw observation ``state`` (a toy-text env's state; a
+    pendulum steps ``state_real`` in place): returns (raw next observation, reward,
+    terminated, ``rng`` stepped). Compiled only, ``_table_step`` or ``_pendulum_step`` by the
+    model's type.
 
     A toy-text env samples outcome k of ``P[s][a]`` with one uniform (see
     :func:`_categorical`). Pendulum-v1 is gymnasium's ``PendulumEnv.step``::
@@ -395,7 +395,7 @@ def _step(model, env_rng, state_index, env, state_real, action):
 
 
 @overload(_step, inline="always")
-def _step_for(model, env_rng, state_index, env, state_real, action):
+def _step_for(model, rng, state, state_real, action):
     return _pendulum_step if model.instance_class is PendulumModel else _table_step
 
 
@@ -440,10 +440,50 @@ def _below_epsilon(u, step, schedule, bracket):
 
 @numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
 def _sarsa_action(q_row, rng, keys, step, schedule, bracket, random_ties, skips):
-    """SARSA's next action: the epsilon-greedy choice of step ``step`` in s', drawn now, as
-    :func:`tabq.q_learning` draws it, for the target to read its value."""
-    explore = _below_epsilon(next_uniform(rng), step, schedule, bracket)
+    """(SARSA's next action, ``rng`` stepped): the epsilon-greedy choice of step ``step`` in
+    s', drawn now, as :func:`tabq.q_learning` draws it, for the target to read its value."""
+    u, rng = next_uniform(rng)
+    explore = _below_epsilon(u, step, schedule, bracket)
     return _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips)
+
+
+EnvStates = namedtuple(
+    "EnvStates",
+    [
+        # each env j of run r at [r, j]
+        "obs",  # (R, E) int64: its observation, time bucket included; -1: not started
+        "raw_obs",  # (R, E) int64: without the time bucket (a toy-text env's state)
+        "real",  # (R, E, PENDULUM_STATE_SIZE) float64: a pendulum's state
+        "elapsed",  # (R, E) int64: the running episode's length
+        "returns",  # (R, E) float64: its return so far
+        "next_actions",  # (R, E) int64: SARSA's action chosen for the next step, -1 if none
+        "rngs",  # (R, E, 4) uint64: its generator's state (transitions and resets)
+    ],
+)
+"""The envs of the training runs, each the state of one gymnasium env between two steps."""
+
+
+@numba.njit(cache=True, inline="always")
+def _env_variables(envs, run, env):
+    """Env ``env`` of run ``run``: (obs, raw obs, real state row, elapsed, return, next action,
+    generator)."""
+    return (
+        envs.obs[run, env],
+        envs.raw_obs[run, env],
+        envs.real[run, env],
+        envs.elapsed[run, env],
+        envs.returns[run, env],
+        envs.next_actions[run, env],
+        as_generator(envs.rngs[run, env]),
+    )
+
+
+@numba.njit(cache=True, inline="always")
+def _store_env(envs, run, env, obs, raw_obs, elapsed, episode_return, next_action, rng):
+    """Write env ``env`` of run ``run``'s variables back (its real state is written in place)."""
+    envs.obs[run, env], envs.raw_obs[run, env], envs.elapsed[run, env] = obs, raw_obs, elapsed
+    envs.returns[run, env], envs.next_actions[run, env] = episode_return, next_action
+    store_generator(envs.rngs[run, env], rng)
 
 
 def _train_steps_for(rule):
@@ -460,14 +500,8 @@ def _train_steps_for(rule):
         n_envs,
         q_tables,
         second_tables,
-        next_actions,
-        obs,
-        state_index,
-        state_real,
-        elapsed,
-        episode_return,
+        envs,
         run_rngs,
-        env_rngs,
         scratch,
         first_step,
         n_steps,
@@ -485,103 +519,108 @@ def _train_steps_for(rule):
         in place.
 
         Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
-        ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); or per
-        env ``j`` of run ``r``, at ``[r, j]`` for ``j < n_envs``: ``obs``, the env state,
-        ``elapsed`` (the running episode's length), its return, ``env_rngs``, SARSA's
-        ``next_actions`` (the action chosen for the env's next step, -1 if none). An env whose
-        ``obs`` is -1 has not started: the loop first starts its first episode (as
-        ``env.reset(seed=...)`` does, its generator seeded so). Each finished
-        episode of run ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``. ``alpha`` and
-        ``schedule`` (epsilon's) are schedules as :func:`_scheduled` takes them.
+        ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); ``envs`` (an
+        :class:`EnvStates`) holds each env ``j`` of run ``r`` at ``[r, j]``, ``j < n_envs``.
+        An env whose ``obs`` is -1 has not started: the loop first starts its first episode (as
+        ``env.reset(seed=...)`` does, its generator seeded so). Each finished episode of run
+        ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``. ``alpha`` and ``schedule``
+        (epsilon's) are schedules as :func:`_scheduled` takes them.
 
-        It allocates nothing and counts no references (``_nrt=False``: numba's reference counts
-        are atomic operations: they took 3.5 times the step itself), and it holds no
-        lock (``nogil``), so that threads run blocks of runs on the cores at once
-        (:func:`tabq.engine.train_runs`); each run's rows end in a cache line of their own.
+        The env taking the step and the run's generator are held in local variables, which
+        the compiler keeps in registers; with several envs, each step hands over to the next
+        (FrozenLake8x8's step, one env: 39.0 ns with the generators and the env's variables
+        stepped in their arrays, 33.1 ns held as values). It allocates nothing and counts no
+        references (``_nrt=False``: numba's reference counts are atomic operations: they took
+        3.5 times the step itself), and it holds no lock (``nogil``), so that threads run
+        blocks of runs on the cores at once (:func:`tabq.engine.train_runs`); each run's rows
+        end in a cache line of their own.
         """
         for run in range(first_run, last_run):
-            q_table, second, run_rng = q_tables[run], second_tables[run], run_rngs[run, 0]
-            my_rngs, my_index, my_real = env_rngs[run], state_index[run], state_real[run]
-            my_obs, my_elapsed, my_next = obs[run], elapsed[run], next_actions[run]
-            my_return, n_actions = episode_return[run], q_table.shape[1]
+            q_table, second, n_actions = q_tables[run], second_tables[run], q_tables.shape[2]
             keys, acting_row = scratch[run, 0], scratch[run, 1]
+            run_rng = as_generator(run_rngs[run, 0])
             skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
+            for j in range(n_envs):  # an env not started yet (obs -1) starts its first episode
+                if envs.obs[run, j] < 0:
+                    first, rng = _reset(model, as_generator(envs.rngs[run, j]), envs.real[run, j])
+                    store_generator(envs.rngs[run, j], rng)
+                    envs.raw_obs[run, j], envs.obs[run, j] = first, _with_time(model, first, 0)
             count = n_ended[run]
-            for env in range(n_envs):  # an env not started yet (obs -1) starts its first episode
-                if my_obs[env] < 0:
-                    first = _reset(model, my_rngs[env], my_index, env, my_real[env])
-                    my_obs[env] = _with_time(model, first, 0)
+            env = first_step % n_envs  # step t is taken by env t mod E
+            s, raw_obs, real, length, total, next_action, env_rng = _env_variables(envs, run, env)
             bracket, bracket_end = (0.0, 0.0), first_step  # epsilon's, from the first step on
-            env = (first_step % n_envs) - 1  # step t is taken by env t mod E, counted
-            for step in range(first_step, first_step + n_steps):  # (a division a step costs more)
-                env += 1
-                if env == n_envs:
-                    env = 0
+            for step in range(first_step, first_step + n_steps):
                 if step >= bracket_end:
                     bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
-                s = my_obs[env]
-                if my_next[env] < 0:
-                    explore = _below_epsilon(next_uniform(run_rng), step, schedule, bracket)
+                if next_action < 0:
+                    u, run_rng = next_uniform(run_rng)
+                    explore = _below_epsilon(u, step, schedule, bracket)
                     acting = q_table[s]
                     if rule == 3:
                         for a in range(n_actions):
                             acting_row[a] = q_table[s, a] + second[s, a]
                         acting = acting_row
-                    action = _epsilon_greedy(acting, run_rng, keys, explore, random_ties, skips)
+                    action, run_rng = _epsilon_greedy(
+                        acting, run_rng, keys, explore, random_ties, skips
+                    )
                 else:
-                    action, my_next[env] = my_next[env], -1
+                    action, next_action = next_action, -1
 
-                raw_next, reward, terminated = _step(
-                    model, my_rngs[env], my_index, env, my_real[env], action
-                )
-                my_elapsed[env] += 1
-                truncated = my_elapsed[env] >= model.max_episode_steps
-                next_obs = _with_time(model, raw_next, my_elapsed[env])
+                raw_obs, reward, terminated, env_rng = _step(model, env_rng, raw_obs, real, action)
+                length += 1
+                truncated = length >= model.max_episode_steps
+                next_obs = _with_time(model, raw_obs, length)
 
                 ends_bootstrap = terminated or (truncated and truncation_is_terminal)
-                # double-q's coin: update the second table, valued by the first (else the reverse)
-                update_second = rule == 3 and next_uniform(run_rng) >= 0.5
+                update_second = False
                 if rule == 0:
                     next_value = _max(q_table[next_obs])
-                elif rule == 3:
+                elif rule == 3:  # a coin: update the second table, valued by the first (or reverse)
+                    coin, run_rng = next_uniform(run_rng)
+                    update_second = coin >= 0.5
                     updated, evaluating = q_table[next_obs], second[next_obs]
                     if update_second:
                         updated, evaluating = evaluating, updated
-                    next_value = _double_q_value(
+                    next_value, run_rng = _double_q_value(
                         updated, evaluating, run_rng, keys, random_ties, skips[0]
                     )
-                else:  # sarsa and expected-sarsa look at the policy of the next step
-                    if rule == 2:
-                        next_value = _expected_value(
-                            q_table[next_obs], _scheduled(step + 1, schedule)
-                        )
-                    elif ends_bootstrap:
-                        next_value = 0.0  # no next action: none is drawn
-                    else:
-                        chosen = _sarsa_action(
-                            q_table[next_obs], run_rng, keys, step + 1, schedule, bracket,
-                            random_ties, skips,
-                        )  # fmt: skip
-                        next_value = q_table[next_obs, chosen]
-                        if not truncated:
-                            my_next[env] = chosen
+                elif rule == 2:  # expected-sarsa: the policy of the next step
+                    next_value = _expected_value(q_table[next_obs], _scheduled(step + 1, schedule))
+                elif ends_bootstrap:  # sarsa: no next action; none is drawn
+                    next_value = 0.0
+                else:  # sarsa: the next step's action, drawn now
+                    chosen, run_rng = _sarsa_action(
+                        q_table[next_obs], run_rng, keys, step + 1, schedule, bracket,
+                        random_ties, skips,
+                    )  # fmt: skip
+                    next_value = q_table[next_obs, chosen]
+                    if not truncated:
+                        next_action = chosen
                 target = reward + gamma * next_value * (1.0 - ends_bootstrap)
                 # alpha(step): a constant alpha is its schedule's floor from step 0
                 step_size = alpha[3] if step >= alpha[4] else _scheduled(step, alpha)
                 updated = second if update_second else q_table
                 updated[s, action] = updated[s, action] + step_size * (target - updated[s, action])
 
-                my_return[env] += reward
+                total += reward
                 if terminated or truncated:
-                    ended_returns[run, count] = my_return[env]
-                    ended_lengths[run, count] = my_elapsed[env]
+                    ended_returns[run, count] = total
+                    ended_lengths[run, count] = length
                     ended_steps[run, count] = step + 1
                     count += 1
-                    my_return[env], my_elapsed[env] = 0.0, 0
-                    first = _reset(model, my_rngs[env], my_index, env, my_real[env])
-                    my_obs[env] = _with_time(model, first, 0)
+                    raw_obs, env_rng = _reset(model, env_rng, real)
+                    s, length, total = _with_time(model, raw_obs, 0), 0, 0.0
                 else:
-                    my_obs[env] = next_obs
+                    s = next_obs
+
+                if n_envs > 1:  # hand over to the next env
+                    _store_env(envs, run, env, s, raw_obs, length, total, next_action, env_rng)
+                    env = env + 1 if env + 1 < n_envs else 0
+                    s, raw_obs, real, length, total, next_action, env_rng = _env_variables(
+                        envs, run, env
+                    )
+            _store_env(envs, run, env, s, raw_obs, length, total, next_action, env_rng)
+            store_generator(run_rngs[run, 0], run_rng)
             n_ended[run] = count
 
     return train_steps
@@ -593,54 +632,61 @@ TRAIN_STEPS = {name: _train_steps_for(code) for name, code in RULE_CODES.items()
 
 @numba.njit(cache=True, nogil=True, _nrt=False)
 def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
-                    state_index, state_real, keys):  # fmt: skip
+                    state_real, keys):  # fmt: skip
     """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair ``p``
     is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is the
     undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
-    (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_index`` (one
-    entry), ``state_real`` and ``keys`` (``n_actions`` entries) are the block's own scratch;
-    like :func:`train_steps`, it allocates nothing and holds no lock."""
+    (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_real`` and ``keys``
+    (``n_actions`` entries) are the block's own scratch; like :func:`train_steps`, it
+    allocates nothing and holds no lock."""
     n_episodes = returns.shape[1]
     for pair in range(first_pair, last_pair):
         run, episode = pair // n_episodes, pair % n_episodes
-        env_rng, tie_rng = env_rngs[run, episode], tie_rngs[run, episode]
+        env_rng = as_generator(env_rngs[run, episode])
+        tie_rng = as_generator(tie_rngs[run, episode])
         skip_keys = skip_map(tie_rng, keys.size)
-        obs = _with_time(model, _reset(model, env_rng, state_index, 0, state_real), 0)
-        total, elapsed = 0.0, 0
+        raw_obs, env_rng = _reset(model, env_rng, state_real)
+        obs, total, elapsed = _with_time(model, raw_obs, 0), 0.0, 0
         while True:
-            action = _greedy_drawing(q_tables[run, obs], tie_rng, keys, True, skip_keys)
-            raw_next, reward, terminated = _step(model, env_rng, state_index, 0, state_real, action)
+            action, tie_rng = _greedy_drawing(q_tables[run, obs], tie_rng, keys, True, skip_keys)
+            raw_obs, reward, terminated, env_rng = _step(
+                model, env_rng, raw_obs, state_real, action
+            )
             elapsed += 1
             total += reward
             if terminated or elapsed >= model.max_episode_steps:
                 break
-            obs = _with_time(model, raw_next, elapsed)
+            obs = _with_time(model, raw_obs, elapsed)
         returns[run, episode] = total
 
 
 @numba.njit(cache=True, nogil=True, _nrt=False)
-def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_index, state_real, keys,
-                    n_steps, finished_returns, n_finished, first_run, last_run):  # fmt: skip
+def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, keys, n_steps,
+                    finished_returns, n_finished, first_run, last_run):  # fmt: skip
     """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test env
-    (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, state ``state_index[r]``,
-    ``state_real[r, 0]``, tie keys ``keys[r, 0]``): a new episode, then ``n_steps`` greedy
-    steps, the return of each episode that finishes written to ``finished_returns[r]`` (their
-    number to ``n_finished[r]``)."""
+    (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, stepped on from the last test,
+    pendulum state ``state_real[r, 0]``, tie keys ``keys[r, 0]``): a new episode, then
+    ``n_steps`` greedy steps, the return of each episode that finishes written to
+    ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
     for run in range(first_run, last_run):
-        env_rng, tie_rng, real = env_rngs[run, 0], tie_rngs[run, 0], state_real[run, 0]
-        my_index, my_keys = state_index[run], keys[run, 0]
+        env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
+        real, my_keys = state_real[run, 0], keys[run, 0]
         skip_keys = skip_map(tie_rng, my_keys.size)
-        current = _with_time(model, _reset(model, env_rng, my_index, 0, real), 0)
-        total, elapsed, count = 0.0, 0, 0
+        raw_obs, env_rng = _reset(model, env_rng, real)
+        current, total, elapsed, count = _with_time(model, raw_obs, 0), 0.0, 0, 0
         for _ in range(n_steps):
-            action = _greedy_drawing(q_tables[run, current], tie_rng, my_keys, True, skip_keys)
-            raw_next, reward, terminated = _step(model, env_rng, my_index, 0, real, action)
+            action, tie_rng = _greedy_drawing(
+                q_tables[run, current], tie_rng, my_keys, True, skip_keys
+            )
+            raw_obs, reward, terminated, env_rng = _step(model, env_rng, raw_obs, real, action)
             elapsed += 1
             total += reward
             if terminated or elapsed >= model.max_episode_steps:
                 finished_returns[run, count] = total
                 count += 1
                 total, elapsed = 0.0, 0
-                raw_next = _reset(model, env_rng, my_index, 0, real)
-            current = _with_time(model, raw_next, elapsed)
+                raw_obs, env_rng = _reset(model, env_rng, real)
+            current = _with_time(model, raw_obs, elapsed)
         n_finished[run] = count
+        store_generator(env_rngs[run, 0], env_rng)
+        store_generator(tie_rngs[run, 0], tie_rng)

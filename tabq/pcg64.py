@@ -1,4 +1,4 @@
-"""numpy's default bit generator, PCG64, as plain arrays that compiled code can step.
+"""numpy's default bit generator, PCG64, as plain values that compiled code can step.
 
 The compiled engine needs one generator per run and per env, in parallel and in any number.
 numpy's ``Generator`` objects cannot be held in a numba array, so each generator's state is
@@ -12,6 +12,12 @@ stepped here exactly as numpy steps it, and copied back afterwards::
 so that ``uniform`` is the number ``Generator.random()`` would have returned, bit for bit.
 The 128-bit arithmetic is LLVM's own ``i128`` (two or three machine multiplies).
 
+**A generator is a value.** Compiled code reads a row into a tuple of its four words
+(:func:`as_generator`), steps the tuple (:func:`next_uniform` returns the uniform and the
+stepped tuple) and writes it back when it is done (:func:`store_generator`). Held as a value,
+the state stays in registers from one draw to the next instead of going through memory (see
+:func:`tabq.kernels.train_steps` for what that saves).
+
 **Skipping ahead.** The loop often has no use for some of the uniforms it must consume to stay
 in step with the scalar loop (the tie keys of a state without ties). ``delta`` steps of ``x ->
 M x + c`` are one affine map ``x -> M^delta x + c (1 + M + ... + M^(delta-1))``:
@@ -19,14 +25,15 @@ M x + c`` are one affine map ``x -> M^delta x + c (1 + M + ... + M^(delta-1))``:
 ``delta``, as numpy's ``PCG64.advance`` does, and :func:`skip` applies it in one step, so a
 loop that skips the same count again and again computes its map once.
 
->>> generator = np.random.default_rng(7)
->>> states = generator_states([generator])
->>> bool(next_uniform(states[0]) == np.random.default_rng(7).random())
+>>> row = generator_states([np.random.default_rng(7)])[0]
+>>> uniform, generator = next_uniform(as_generator(row))
+>>> bool(uniform == np.random.default_rng(7).random())
 True
->>> skip(states[0], skip_map(states[0], 1000))
+>>> generator = skip(generator, skip_map(generator, 1000))
+>>> store_generator(row, generator)
 >>> expected = np.random.default_rng(7)
 >>> _ = expected.random(1001)
->>> bool(next_uniform(states[0]) == expected.random())
+>>> bool(next_uniform(as_generator(row))[0] == expected.random())
 True
 """
 
@@ -41,10 +48,12 @@ from numba import types
 from numba.extending import intrinsic
 
 __all__ = [
+    "as_generator",
     "generator_states",
     "next_uniform",
     "skip",
     "skip_map",
+    "store_generator",
     "store_generator_states",
 ]
 
@@ -116,22 +125,37 @@ def _affine_128(typing_context, x_high, x_low, a_high, a_low, b_high, b_low):
 
 
 @numba.njit(cache=True, inline="always")
-def next_uniform(state) -> float:
-    """Step one generator state (a row of 4 uint64, changed in place); its next uniform."""
+def as_generator(row) -> tuple:
+    """A generator state row (4 uint64) as compiled code steps it: the tuple (state high, state
+    low, increment high, increment low), a value the compiler keeps in registers."""
+    return row[0], row[1], row[2], row[3]
+
+
+@numba.njit(cache=True, inline="always")
+def store_generator(row, generator) -> None:
+    """Write a stepped generator back into its state row (the increment never changes)."""
+    row[0], row[1] = generator[0], generator[1]
+
+
+@numba.njit(cache=True, inline="always")
+def next_uniform(generator) -> tuple:
+    """(the next uniform of ``generator``, the generator stepped past it)."""
     multiplier = _JUMPS[0]
-    high, low = _affine_128(state[0], state[1], multiplier[0], multiplier[1], state[2], state[3])
-    state[0], state[1] = high, low
+    high, low = _affine_128(
+        generator[0], generator[1], multiplier[0], multiplier[1], generator[2], generator[3]
+    )
     xored = high ^ low
     rotation = high >> np.uint64(58)
     output = (xored >> rotation) | (xored << ((np.uint64(64) - rotation) & np.uint64(63)))
-    return float(output >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    uniform = float(output >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return uniform, (high, low, generator[2], generator[3])
 
 
 @numba.njit(cache=True, _nrt=False)
-def skip_map(state, delta) -> tuple:
-    """The affine map ``x -> A x + B`` (mod 2^128) that skips ``delta`` uniforms of the
-    generator ``state`` (its increment folded into ``B``), as a tuple of four uint64: A's high
-    and low word, B's. It composes one tabulated jump per set bit of ``delta``, as numpy's
+def skip_map(generator, delta) -> tuple:
+    """The affine map ``x -> A x + B`` (mod 2^128) that skips ``delta`` uniforms of
+    ``generator`` (its increment folded into ``B``), as a tuple of four uint64: A's high and
+    low word, B's. It composes one tabulated jump per set bit of ``delta``, as numpy's
     ``PCG64.advance`` does; :func:`skip` then applies it in one step."""
     zero, one = np.uint64(0), np.uint64(1)
     a_high, a_low, b_high, b_low = zero, one, zero, zero
@@ -140,13 +164,16 @@ def skip_map(state, delta) -> tuple:
             break
         if delta >> k & 1:
             jump = _JUMPS[k]  # x -> jump_multiplier x + increment * jump_increment_factor
-            add_high, add_low = _affine_128(state[2], state[3], jump[2], jump[3], zero, zero)
+            add_high, add_low = _affine_128(
+                generator[2], generator[3], jump[2], jump[3], zero, zero
+            )
             a_high, a_low = _affine_128(a_high, a_low, jump[0], jump[1], zero, zero)
             b_high, b_low = _affine_128(b_high, b_low, jump[0], jump[1], add_high, add_low)
     return a_high, a_low, b_high, b_low
 
 
 @numba.njit(cache=True, inline="always")
-def skip(state, map_) -> None:
-    """Apply a :func:`skip_map` of this generator to its state, in place."""
-    state[0], state[1] = _affine_128(state[0], state[1], map_[0], map_[1], map_[2], map_[3])
+def skip(generator, map_) -> tuple:
+    """``generator`` stepped by a :func:`skip_map` of it."""
+    high, low = _affine_128(generator[0], generator[1], map_[0], map_[1], map_[2], map_[3])
+    return high, low, generator[2], generator[3]

@@ -28,7 +28,15 @@ from tabq.engine import (
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, greedy_returns
 from tabq.learner import q_learning
-from tabq.pcg64 import generator_states, next_uniform, skip, skip_map, store_generator_states
+from tabq.pcg64 import (
+    as_generator,
+    generator_states,
+    next_uniform,
+    skip,
+    skip_map,
+    store_generator,
+    store_generator_states,
+)
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, with_learning
@@ -38,12 +46,15 @@ from tabq.wrappers import angle_features, bin_indices
 
 @numba.njit
 def skip_uniforms(states, delta):
-    skip(states[0], skip_map(states[0], delta))
+    generator = as_generator(states[0])
+    store_generator(states[0], skip(generator, skip_map(generator, delta)))
 
 
 @numba.njit
 def draw_uniform(states):
-    return next_uniform(states[0])
+    uniform, generator = next_uniform(as_generator(states[0]))
+    store_generator(states[0], generator)
+    return uniform
 
 
 @numba.njit
