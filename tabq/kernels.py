@@ -552,7 +552,7 @@ def _train_steps_for(rule):
             for step in range(first_step, first_step + n_steps):
                 if step >= bracket_end:
                     bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
-                if next_action < 0:
+                if rule != 1 or next_action < 0:  # (only SARSA chooses its next action ahead)
                     u, run_rng = next_uniform(run_rng)
                     explore = _below_epsilon(u, step, schedule, bracket)
                     acting = q_table[s]
@@ -596,7 +596,8 @@ def _train_steps_for(rule):
                     next_value = q_table[next_obs, chosen]
                     if not truncated:
                         next_action = chosen
-                target = reward + gamma * next_value * (1.0 - ends_bootstrap)
+                # td_target's r + gamma next_value (1 - ends_bootstrap), bit for bit, as a branch
+                target = reward if ends_bootstrap else reward + gamma * next_value
                 # alpha(step): a constant alpha is its schedule's floor from step 0
                 step_size = alpha[3] if step >= alpha[4] else _scheduled(step, alpha)
                 updated = second if update_second else q_table
