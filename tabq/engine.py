@@ -269,7 +269,8 @@ def train_runs(
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
-    train_steps = kernels.TRAIN_STEPS[config.update_rule]
+    pendulum = isinstance(model, kernels.PendulumModel)
+    train_steps = kernels.TRAIN_STEPS[config.update_rule, pendulum]
 
     def train_block(_, first_run, last_run, first_step, length):
         train_steps(
@@ -364,9 +365,10 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
     n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state, tie keys
     state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
     keys = per_run_rows(n_blocks, (1, model.n_actions))
+    greedy_episodes = kernels.GREEDY_EPISODES[isinstance(model, kernels.PendulumModel)]
     on_threads(
         returns.size,
-        lambda block, first, last: kernels.greedy_episodes(
+        lambda block, first, last: greedy_episodes(
             model, tables, env_rngs, tie_rngs, returns, first, last, state_real[block, 0],
             keys[block, 0],
         ),
@@ -427,11 +429,12 @@ class BlogTestRuns:
         if q_tables.shape != shape:
             raise ValueError(f"q_tables must have shape {shape}, got {q_tables.shape}")
         tables = np.ascontiguousarray(q_tables, dtype=np.float64)
+        blog_test_steps = kernels.BLOG_TEST_STEPS[isinstance(self._model, kernels.PendulumModel)]
         finished = np.zeros((self.n_runs, self.n_steps))
         n_finished = np.zeros(self.n_runs, dtype=np.int64)
         on_threads(
             self.n_runs,
-            lambda _, first, last: kernels.blog_test_steps(
+            lambda _, first, last: blog_test_steps(
                 self._model, tables, self._env_rngs, self._tie_rngs, self._state_real,
                 self._keys, self.n_steps, finished, n_finished, first, last,
             ),

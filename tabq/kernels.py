@@ -42,7 +42,7 @@ from collections import namedtuple
 import numba
 import numpy as np
 from numba import types
-from numba.extending import intrinsic, overload
+from numba.extending import intrinsic
 
 from tabq.pcg64 import as_generator, next_uniform, skip, skip_map, store_generator
 
@@ -52,8 +52,8 @@ __all__ = [
     "EnvStates",
     "PendulumModel",
     "TableModel",
-    "blog_test_steps",
-    "greedy_episodes",
+    "BLOG_TEST_STEPS",
+    "GREEDY_EPISODES",
     "TRAIN_STEPS",
 ]
 
@@ -101,11 +101,7 @@ PendulumModel = namedtuple(
     ],
 )
 """Pendulum-v1 and its wrappers as the compiled loop steps them, read off the gymnasium env
-by :func:`tabq.engine.env_model`.
-
-Each kind of model compiles its own loop: :func:`_reset` and :func:`_step` choose their code
-by the model's type, so that a toy-text loop holds no pendulum code (with both in one loop
-the toy-text steps took 44% longer: 65.8 against 45.7 ns)."""
+by :func:`tabq.engine.env_model`."""
 
 _DT = 0.05  # Pendulum-v1's time step and maximal speed
 _MAX_SPEED = 8.0
@@ -275,14 +271,22 @@ def _normalize(theta):
     return remainder - np.pi
 
 
+@numba.njit(cache=True, _nrt=False)  # a call on scalars, which LLVM inlines: compiled once
+def _bin_of(x, low, high, scale, last):
+    """Bin of ``x`` in ``[low, high]`` cut in ``last + 1`` bins (``scale = bins / (high -
+    low)``, as ``tabq.wrappers.bin_indices``): clip to the box, then ``floor((x - low) *
+    scale)``, the top edge in the last bin. It never decreases as ``x`` grows."""
+    position = np.floor((min(max(x, low), high) - low) * scale)
+    return np.int64(min(position, last))
+
+
 @numba.njit(cache=True, inline="always")
 def _bin(model, d, x):
-    """Bin of ``x`` along dimension ``d`` (``tabq.wrappers.bin_indices``): clip to the box,
-    then ``floor((x - low) * bins / (high - low))``, the top edge in the last bin. It never
-    decreases as ``x`` grows."""
-    low, high = model.bins_low[d], model.bins_high[d]
-    position = np.floor((min(max(x, low), high) - low) * model.bins_scale[d])
-    return np.int64(min(position, model.bins_last[d]))
+    """Bin of ``x`` along dimension ``d`` of the model's box (a first call of the Pendulum
+    loop: 0.4 s less than with the arithmetic inlined at its seven sites, the step's time the
+    same)."""
+    d_low, d_high, d_scale = model.bins_low[d], model.bins_high[d], model.bins_scale[d]
+    return _bin_of(x, d_low, d_high, d_scale, model.bins_last[d])
 
 
 @numba.njit(cache=True, inline="always")
@@ -330,12 +334,25 @@ def _with_time(model, obs, elapsed):
     return obs * model.time_buckets + bucket
 
 
-def _table_reset(model, rng, state_real):
+# The env's reset and step, for each kind of model: the loops choose by a constant of their
+# closure (``pendulum``), which numba resolves before it compiles, so that a toy-text loop holds
+# no pendulum code (with both in one loop the toy-text steps took 44% longer: 65.8 against
+# 45.7 ns), and neither compiles the other's (dispatching on the model's type instead cost the
+# FrozenLake8x8 loop's first call 0.6 s more; a function holding the branch, inlined, 0.4 s).
+
+
+@numba.njit(cache=True, _nrt=False)  # a call: an episode starts once in many steps
+def _table_reset(model, rng):
+    """A toy-text env's first state of an episode, on one uniform of ``rng``: (the state, its
+    raw observation; ``rng`` stepped)."""
     u, rng = next_uniform(rng)
     return _categorical(model.initial_cumulative, model.initial_cumulative.size, u), rng
 
 
+@numba.njit(cache=True, _nrt=False)  # a call
 def _pendulum_reset(model, rng, state_real):
+    """Pendulum-v1's reset on two uniforms of ``rng``, theta in [-pi, pi) and theta_dot in
+    [-1, 1), into ``state_real``: (its raw observation, ``rng`` stepped)."""
     u_theta, rng = next_uniform(rng)
     u_theta_dot, rng = next_uniform(rng)
     state_real[0] = -np.pi + 2.0 * np.pi * u_theta
@@ -343,27 +360,26 @@ def _pendulum_reset(model, rng, state_real):
     return _pendulum_obs(model, state_real), rng
 
 
-def _reset(model, rng, state_real):
-    """Start a new episode of an env, its transitions' generator ``rng``: returns (its first
-    raw observation, ``rng`` stepped). A toy-text env's state is its raw observation; a
-    pendulum's is ``state_real``, set here. Compiled only: a :class:`TableModel` runs
-    ``_table_reset``, a :class:`PendulumModel` ``_pendulum_reset``."""
-    raise NotImplementedError("compiled code only")
-
-
-@overload(_reset)  # a call: an episode starts once in many steps
-def _reset_for(model, rng, state_real):
-    return _pendulum_reset if model.instance_class is PendulumModel else _table_reset
-
-
-def _table_step(model, rng, state, state_real, action):
+@numba.njit(cache=True, inline="always")
+def _table_step(model, rng, state, action):
+    """One step of a toy-text env from ``state``: (next state, reward, terminated, ``rng``
+    stepped), outcome k of ``P[s][a]`` sampled with one uniform (see :func:`_categorical`)."""
     u, rng = next_uniform(rng)
     k = _categorical(model.cumulative[state, action], model.n_outcomes[state, action], u)
     outcome = (state, action, k)
     return model.next_states[outcome], model.rewards[outcome], model.terminated[outcome], rng
 
 
-def _pendulum_step(model, rng, state, state_real, action):
+@numba.njit(cache=True, inline="always")
+def _pendulum_step(model, rng, state_real, action):
+    """One step of Pendulum-v1 in place, gymnasium's ``PendulumEnv.step``::
+
+        u          = clip(torque, -2, 2)      (its terms in u are tabulated, see env_model)
+        reward     = -(normalize(theta)^2 + 0.1 * theta_dot^2 + 0.001 * u^2)
+        theta_dot' = clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l^2) u) dt, -8, 8)
+        theta'     = theta + theta_dot' dt
+
+    returns (raw next observation, reward, terminated (never), ``rng`` (unused))."""
     theta, theta_dot = state_real[0], state_real[1]
     costs = (
         _square(state_real[3], model.two)  # normalize(theta)^2
@@ -375,28 +391,6 @@ def _pendulum_step(model, rng, state, state_real, action):
     state_real[0] = theta + new_theta_dot * _DT
     state_real[1] = new_theta_dot
     return _pendulum_obs(model, state_real), -costs, False, rng
-
-
-def _step(model, rng, state, state_real, action):
-    """One step of an env from its raw observation ``state`` (a toy-text env's state; a
-    pendulum steps ``state_real`` in place): returns (raw next observation, reward,
-    terminated, ``rng`` stepped). Compiled only, ``_table_step`` or ``_pendulum_step`` by the
-    model's type.
-
-    A toy-text env samples outcome k of ``P[s][a]`` with one uniform (see
-    :func:`_categorical`). Pendulum-v1 is gymnasium's ``PendulumEnv.step``::
-
-        u          = clip(torque, -2, 2)      (its terms in u are tabulated, see env_model)
-        reward     = -(normalize(theta)^2 + 0.1 * theta_dot^2 + 0.001 * u^2)
-        theta_dot' = clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l^2) u) dt, -8, 8)
-        theta'     = theta + theta_dot' dt
-    """
-    raise NotImplementedError("compiled code only")
-
-
-@overload(_step, inline="always")
-def _step_for(model, rng, state, state_real, action):
-    return _pendulum_step if model.instance_class is PendulumModel else _table_step
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -486,11 +480,13 @@ def _store_env(envs, run, env, obs, raw_obs, elapsed, episode_return, next_actio
     store_generator(envs.rngs[run, env], rng)
 
 
-def _train_steps_for(rule):
-    """The training loop compiled for one update rule (its code in ``RULE_CODES``): the rule is
-    a constant of the closure, so numba drops the other rules' branches before it compiles
-    (a first call compiles one rule's loop: the table's in 4.8 s against 7.2 s for all four)
-    and numba's cache keeps each rule's loop apart (its key hashes the closure's values)."""
+def _train_steps_for(rule, pendulum):
+    """The training loop compiled for one update rule (its code in ``RULE_CODES``) and one kind
+    of env (``pendulum``: a :class:`PendulumModel`, else a :class:`TableModel`): both are
+    constants of the closure, so numba drops the other rules' and the other env's branches
+    before it compiles (a first call compiles one rule's loop: the table's in 4.8 s against
+    7.2 s for all four) and numba's cache keeps each loop apart (its key hashes the closure's
+    values)."""
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def train_steps(
@@ -542,7 +538,11 @@ def _train_steps_for(rule):
             skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
             for j in range(n_envs):  # an env not started yet (obs -1) starts its first episode
                 if envs.obs[run, j] < 0:
-                    first, rng = _reset(model, as_generator(envs.rngs[run, j]), envs.real[run, j])
+                    rng = as_generator(envs.rngs[run, j])
+                    if pendulum:
+                        first, rng = _pendulum_reset(model, rng, envs.real[run, j])
+                    else:
+                        first, rng = _table_reset(model, rng)
                     store_generator(envs.rngs[run, j], rng)
                     envs.raw_obs[run, j], envs.obs[run, j] = first, _with_time(model, first, 0)
             count = n_ended[run]
@@ -566,7 +566,14 @@ def _train_steps_for(rule):
                 else:
                     action, next_action = next_action, -1
 
-                raw_obs, reward, terminated, env_rng = _step(model, env_rng, raw_obs, real, action)
+                if pendulum:
+                    raw_obs, reward, terminated, env_rng = _pendulum_step(
+                        model, env_rng, real, action
+                    )
+                else:
+                    raw_obs, reward, terminated, env_rng = _table_step(
+                        model, env_rng, raw_obs, action
+                    )
                 length += 1
                 truncated = length >= model.max_episode_steps
                 next_obs = _with_time(model, raw_obs, length)
@@ -609,7 +616,10 @@ def _train_steps_for(rule):
                     ended_lengths[run, count] = length
                     ended_steps[run, count] = step + 1
                     count += 1
-                    raw_obs, env_rng = _reset(model, env_rng, real)
+                    if pendulum:
+                        raw_obs, env_rng = _pendulum_reset(model, env_rng, real)
+                    else:
+                        raw_obs, env_rng = _table_reset(model, env_rng)
                     s, length, total = _with_time(model, raw_obs, 0), 0, 0.0
                 else:
                     s = next_obs
@@ -627,67 +637,113 @@ def _train_steps_for(rule):
     return train_steps
 
 
-TRAIN_STEPS = {name: _train_steps_for(code) for name, code in RULE_CODES.items()}
-"""``config.update_rule`` -> its compiled training loop, :func:`train_steps` of that rule."""
+TRAIN_STEPS = {
+    (name, pendulum): _train_steps_for(code, pendulum)
+    for name, code in RULE_CODES.items()
+    for pendulum in (False, True)
+}
+"""(``config.update_rule``, whether the env is a pendulum) -> its compiled training loop,
+:func:`train_steps` of that rule and env."""
 
 
-@numba.njit(cache=True, nogil=True, _nrt=False)
-def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
-                    state_real, keys):  # fmt: skip
-    """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair ``p``
-    is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is the
-    undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
-    (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_real`` and ``keys``
-    (``n_actions`` entries) are the block's own scratch; like :func:`train_steps`, it
-    allocates nothing and holds no lock."""
-    n_episodes = returns.shape[1]
-    for pair in range(first_pair, last_pair):
-        run, episode = pair // n_episodes, pair % n_episodes
-        env_rng = as_generator(env_rngs[run, episode])
-        tie_rng = as_generator(tie_rngs[run, episode])
-        skip_keys = skip_map(tie_rng, keys.size)
-        raw_obs, env_rng = _reset(model, env_rng, state_real)
-        obs, total, elapsed = _with_time(model, raw_obs, 0), 0.0, 0
-        while True:
-            action, tie_rng = _greedy_drawing(q_tables[run, obs], tie_rng, keys, True, skip_keys)
-            raw_obs, reward, terminated, env_rng = _step(
-                model, env_rng, raw_obs, state_real, action
-            )
-            elapsed += 1
-            total += reward
-            if terminated or elapsed >= model.max_episode_steps:
-                break
-            obs = _with_time(model, raw_obs, elapsed)
-        returns[run, episode] = total
+def _greedy_episodes_for(pendulum):
+    """:func:`greedy_episodes` compiled for one kind of env (``pendulum`` as in
+    :func:`_train_steps_for`)."""
+
+    @numba.njit(cache=True, nogil=True, _nrt=False)
+    def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
+                        state_real, keys):  # fmt: skip
+        """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair
+        ``p`` is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is
+        the undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
+        (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_real`` and
+        ``keys`` (``n_actions`` entries) are the block's own scratch; like
+        :func:`train_steps`, it allocates nothing and holds no lock."""
+        n_episodes = returns.shape[1]
+        for pair in range(first_pair, last_pair):
+            run, episode = pair // n_episodes, pair % n_episodes
+            env_rng = as_generator(env_rngs[run, episode])
+            tie_rng = as_generator(tie_rngs[run, episode])
+            skip_keys = skip_map(tie_rng, keys.size)
+            if pendulum:
+                raw_obs, env_rng = _pendulum_reset(model, env_rng, state_real)
+            else:
+                raw_obs, env_rng = _table_reset(model, env_rng)
+            obs, total, elapsed = _with_time(model, raw_obs, 0), 0.0, 0
+            while True:
+                action, tie_rng = _greedy_drawing(
+                    q_tables[run, obs], tie_rng, keys, True, skip_keys
+                )
+                if pendulum:
+                    raw_obs, reward, terminated, env_rng = _pendulum_step(
+                        model, env_rng, state_real, action
+                    )
+                else:
+                    raw_obs, reward, terminated, env_rng = _table_step(
+                        model, env_rng, raw_obs, action
+                    )
+                elapsed += 1
+                total += reward
+                if terminated or elapsed >= model.max_episode_steps:
+                    break
+                obs = _with_time(model, raw_obs, elapsed)
+            returns[run, episode] = total
+
+    return greedy_episodes
 
 
-@numba.njit(cache=True, nogil=True, _nrt=False)
-def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, keys, n_steps,
-                    finished_returns, n_finished, first_run, last_run):  # fmt: skip
-    """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test env
-    (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, stepped on from the last test,
-    pendulum state ``state_real[r, 0]``, tie keys ``keys[r, 0]``): a new episode, then
-    ``n_steps`` greedy steps, the return of each episode that finishes written to
-    ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
-    for run in range(first_run, last_run):
-        env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
-        real, my_keys = state_real[run, 0], keys[run, 0]
-        skip_keys = skip_map(tie_rng, my_keys.size)
-        raw_obs, env_rng = _reset(model, env_rng, real)
-        current, total, elapsed, count = _with_time(model, raw_obs, 0), 0.0, 0, 0
-        for _ in range(n_steps):
-            action, tie_rng = _greedy_drawing(
-                q_tables[run, current], tie_rng, my_keys, True, skip_keys
-            )
-            raw_obs, reward, terminated, env_rng = _step(model, env_rng, raw_obs, real, action)
-            elapsed += 1
-            total += reward
-            if terminated or elapsed >= model.max_episode_steps:
-                finished_returns[run, count] = total
-                count += 1
-                total, elapsed = 0.0, 0
-                raw_obs, env_rng = _reset(model, env_rng, real)
-            current = _with_time(model, raw_obs, elapsed)
-        n_finished[run] = count
-        store_generator(env_rngs[run, 0], env_rng)
-        store_generator(tie_rngs[run, 0], tie_rng)
+def _blog_test_steps_for(pendulum):
+    """:func:`blog_test_steps` compiled for one kind of env (``pendulum`` as in
+    :func:`_train_steps_for`)."""
+
+    @numba.njit(cache=True, nogil=True, _nrt=False)
+    def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, keys, n_steps,
+                        finished_returns, n_finished, first_run, last_run):  # fmt: skip
+        """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test
+        env (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, stepped on from the last
+        test, pendulum state ``state_real[r, 0]``, tie keys ``keys[r, 0]``): a new episode,
+        then ``n_steps`` greedy steps, the return of each episode that finishes written to
+        ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
+        for run in range(first_run, last_run):
+            env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
+            real, my_keys = state_real[run, 0], keys[run, 0]
+            skip_keys = skip_map(tie_rng, my_keys.size)
+            if pendulum:
+                raw_obs, env_rng = _pendulum_reset(model, env_rng, real)
+            else:
+                raw_obs, env_rng = _table_reset(model, env_rng)
+            current, total, elapsed, count = _with_time(model, raw_obs, 0), 0.0, 0, 0
+            for _ in range(n_steps):
+                action, tie_rng = _greedy_drawing(
+                    q_tables[run, current], tie_rng, my_keys, True, skip_keys
+                )
+                if pendulum:
+                    raw_obs, reward, terminated, env_rng = _pendulum_step(
+                        model, env_rng, real, action
+                    )
+                else:
+                    raw_obs, reward, terminated, env_rng = _table_step(
+                        model, env_rng, raw_obs, action
+                    )
+                elapsed += 1
+                total += reward
+                if terminated or elapsed >= model.max_episode_steps:
+                    finished_returns[run, count] = total
+                    count += 1
+                    total, elapsed = 0.0, 0
+                    if pendulum:
+                        raw_obs, env_rng = _pendulum_reset(model, env_rng, real)
+                    else:
+                        raw_obs, env_rng = _table_reset(model, env_rng)
+                current = _with_time(model, raw_obs, elapsed)
+            n_finished[run] = count
+            store_generator(env_rngs[run, 0], env_rng)
+            store_generator(tie_rngs[run, 0], tie_rng)
+
+    return blog_test_steps
+
+
+GREEDY_EPISODES = {pendulum: _greedy_episodes_for(pendulum) for pendulum in (False, True)}
+"""Whether the env is a pendulum -> :func:`greedy_episodes` compiled for it."""
+BLOG_TEST_STEPS = {pendulum: _blog_test_steps_for(pendulum) for pendulum in (False, True)}
+"""Whether the env is a pendulum -> :func:`blog_test_steps` compiled for it."""

@@ -379,7 +379,13 @@ tables = {}
 for rule in sys.argv[1:]:
     config = tabq.QLearningConfig(n_steps=3_000, update_rule=rule)
     tables[rule] = engine.train_runs(env, config, seeds=[3], progress=False).q_tables[0].tolist()
-dispatchers = [*kernels.TRAIN_STEPS.values(), *vars(kernels).values(), *vars(pcg64).values()]
+dispatchers = [
+    *kernels.TRAIN_STEPS.values(),
+    *kernels.GREEDY_EPISODES.values(),
+    *kernels.BLOG_TEST_STEPS.values(),
+    *vars(kernels).values(),
+    *vars(pcg64).values(),
+]
 compiled = sum(
     sum(function.stats.cache_misses.values())
     for function in dispatchers
