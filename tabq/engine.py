@@ -269,8 +269,7 @@ def train_runs(
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
-    pendulum = isinstance(model, kernels.PendulumModel)
-    train_steps = kernels.TRAIN_STEPS[config.update_rule, pendulum]
+    train_steps = kernels.TRAIN_STEPS[config.update_rule, kernels.env_kind(model)]
 
     def train_block(_, first_run, last_run, first_step, length):
         train_steps(
@@ -365,7 +364,7 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
     n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state, tie keys
     state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
     keys = per_run_rows(n_blocks, (1, model.n_actions))
-    greedy_episodes = kernels.GREEDY_EPISODES[isinstance(model, kernels.PendulumModel)]
+    greedy_episodes = kernels.GREEDY_EPISODES[kernels.env_kind(model)]
     on_threads(
         returns.size,
         lambda block, first, last: greedy_episodes(
@@ -429,7 +428,7 @@ class BlogTestRuns:
         if q_tables.shape != shape:
             raise ValueError(f"q_tables must have shape {shape}, got {q_tables.shape}")
         tables = np.ascontiguousarray(q_tables, dtype=np.float64)
-        blog_test_steps = kernels.BLOG_TEST_STEPS[isinstance(self._model, kernels.PendulumModel)]
+        blog_test_steps = kernels.BLOG_TEST_STEPS[kernels.env_kind(self._model)]
         finished = np.zeros((self.n_runs, self.n_steps))
         n_finished = np.zeros(self.n_runs, dtype=np.int64)
         on_threads(

@@ -49,12 +49,14 @@ from tabq.pcg64 import as_generator, next_uniform, skip, skip_map, store_generat
 __all__ = [
     "PENDULUM_STATE_SIZE",
     "RULE_CODES",
+    "ENV_KINDS",
     "EnvStates",
     "PendulumModel",
     "TableModel",
     "BLOG_TEST_STEPS",
     "GREEDY_EPISODES",
     "TRAIN_STEPS",
+    "env_kind",
 ]
 
 RULE_CODES = {"q-learning": 0, "sarsa": 1, "expected-sarsa": 2, "double-q": 3}
@@ -304,26 +306,41 @@ def _angle_bin(model, state_real):
     return _bin(model, 0, np.float64(np.float32(np.arctan2(sin, cos))))
 
 
-@numba.njit(cache=True, inline="always")
-def _pendulum_obs(model, state_real):
-    """Pendulum's float32 observation of ``state_real`` (see ``PENDULUM_STATE_SIZE``), through
-    the wrappers, as a flat bin index; it first stores the sine and normalized angle of the
-    state's theta, which the next step needs."""
-    theta = state_real[0]
-    state_real[2] = np.sin(theta)
-    state_real[3] = _normalize(theta)
+@numba.njit(cache=True, _nrt=False)  # a call, which LLVM inlines: compiled once
+def _angle_velocity_bins(model, state_real):
+    """The flat bin index of the observation's (angle, velocity) features."""
     velocity = np.float64(np.float32(state_real[1]))
-    if model.angle_features:  # (angle, velocity)
-        return (
-            _angle_bin(model, state_real) * model.bins_strides[0]
-            + _bin(model, 1, velocity) * model.bins_strides[1]
-        )
-    cos, sin = np.float32(np.cos(theta)), np.float32(state_real[2])
+    return (
+        _angle_bin(model, state_real) * model.bins_strides[0]
+        + _bin(model, 1, velocity) * model.bins_strides[1]
+    )
+
+
+@numba.njit(cache=True, _nrt=False)  # a call
+def _cos_sin_velocity_bins(model, state_real):
+    """The flat bin index of the observation itself, (cos theta, sin theta, velocity)."""
+    cos, sin = np.float32(np.cos(state_real[0])), np.float32(state_real[2])
+    velocity = np.float32(state_real[1])
     return (
         _bin(model, 0, np.float64(cos)) * model.bins_strides[0]
         + _bin(model, 1, np.float64(sin)) * model.bins_strides[1]
-        + _bin(model, 2, velocity) * model.bins_strides[2]
+        + _bin(model, 2, np.float64(velocity)) * model.bins_strides[2]
     )
+
+
+@numba.njit(cache=True, inline="always")
+def _pendulum_obs(model, state_real, angle_features):
+    """Pendulum's float32 observation of ``state_real`` (see ``PENDULUM_STATE_SIZE``), through
+    the wrappers, as a flat bin index; it first stores the sine and normalized angle of the
+    state's theta, which the next step needs. ``angle_features``, a constant of the calling
+    loop, picks the features at compile time (a first call of the angle features' loop: 0.5 s
+    less than with both kinds of features in it)."""
+    theta = state_real[0]
+    state_real[2] = np.sin(theta)
+    state_real[3] = _normalize(theta)
+    if angle_features:
+        return _angle_velocity_bins(model, state_real)
+    return _cos_sin_velocity_bins(model, state_real)
 
 
 @numba.njit(cache=True, inline="always")
@@ -334,14 +351,29 @@ def _with_time(model, obs, elapsed):
     return obs * model.time_buckets + bucket
 
 
-# The env's reset and step, for each kind of model: the loops choose by a constant of their
-# closure (``pendulum``), which numba resolves before it compiles, so that a toy-text loop holds
-# no pendulum code (with both in one loop the toy-text steps took 44% longer: 65.8 against
-# 45.7 ns), and neither compiles the other's (dispatching on the model's type instead cost the
-# FrozenLake8x8 loop's first call 0.6 s more; a function holding the branch, inlined, 0.4 s).
+ENV_KINDS = ("table", "pendulum, angle features", "pendulum, (cos, sin)")
+"""The kinds of env each loop is compiled for: a :class:`TableModel`, a :class:`PendulumModel`
+seen through its angle features, or through its own observation."""
 
 
-@numba.njit(cache=True, _nrt=False)  # a call: an episode starts once in many steps
+def env_kind(model) -> str:
+    """The kind of env (of ``ENV_KINDS``) ``model`` is."""
+    if isinstance(model, TableModel):
+        return "table"
+    return "pendulum, angle features" if model.angle_features else "pendulum, (cos, sin)"
+
+
+# The env's reset and step, for each kind of env: the loops choose by constants of their
+# closure (``pendulum``, ``angle_features``), which numba resolves before it compiles, so that
+# a toy-text loop holds no pendulum code (with both in one loop the toy-text steps took 44%
+# longer: 65.8 against 45.7 ns), and none compiles the others' (dispatching on the model's
+# type instead cost the FrozenLake8x8 loop's first call 0.6 s more; a function holding the
+# branch, inlined, 0.4 s). Each reset has one site in the training loop: an env whose episode
+# ended starts the next one with its next step (with a reset at both ends of an episode, 0.4 s
+# more).
+
+
+@numba.njit(cache=True, inline="always")
 def _table_reset(model, rng):
     """A toy-text env's first state of an episode, on one uniform of ``rng``: (the state, its
     raw observation; ``rng`` stepped)."""
@@ -349,15 +381,15 @@ def _table_reset(model, rng):
     return _categorical(model.initial_cumulative, model.initial_cumulative.size, u), rng
 
 
-@numba.njit(cache=True, _nrt=False)  # a call
-def _pendulum_reset(model, rng, state_real):
+@numba.njit(cache=True, inline="always")
+def _pendulum_reset(model, rng, state_real, angle_features):
     """Pendulum-v1's reset on two uniforms of ``rng``, theta in [-pi, pi) and theta_dot in
     [-1, 1), into ``state_real``: (its raw observation, ``rng`` stepped)."""
     u_theta, rng = next_uniform(rng)
     u_theta_dot, rng = next_uniform(rng)
     state_real[0] = -np.pi + 2.0 * np.pi * u_theta
     state_real[1] = -1.0 + 2.0 * u_theta_dot
-    return _pendulum_obs(model, state_real), rng
+    return _pendulum_obs(model, state_real, angle_features), rng
 
 
 @numba.njit(cache=True, inline="always")
@@ -371,7 +403,7 @@ def _table_step(model, rng, state, action):
 
 
 @numba.njit(cache=True, inline="always")
-def _pendulum_step(model, rng, state_real, action):
+def _pendulum_step(model, rng, state_real, action, angle_features):
     """One step of Pendulum-v1 in place, gymnasium's ``PendulumEnv.step``::
 
         u          = clip(torque, -2, 2)      (its terms in u are tabulated, see env_model)
@@ -390,7 +422,7 @@ def _pendulum_step(model, rng, state_real, action):
     new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
     state_real[0] = theta + new_theta_dot * _DT
     state_real[1] = new_theta_dot
-    return _pendulum_obs(model, state_real), -costs, False, rng
+    return _pendulum_obs(model, state_real, angle_features), -costs, False, rng
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -480,13 +512,13 @@ def _store_env(envs, run, env, obs, raw_obs, elapsed, episode_return, next_actio
     store_generator(envs.rngs[run, env], rng)
 
 
-def _train_steps_for(rule, pendulum):
+def _train_steps_for(rule, kind):
     """The training loop compiled for one update rule (its code in ``RULE_CODES``) and one kind
-    of env (``pendulum``: a :class:`PendulumModel`, else a :class:`TableModel`): both are
-    constants of the closure, so numba drops the other rules' and the other env's branches
-    before it compiles (a first call compiles one rule's loop: the table's in 4.8 s against
-    7.2 s for all four) and numba's cache keeps each loop apart (its key hashes the closure's
-    values)."""
+    of env (one of ``ENV_KINDS``): both are constants of the closure, so numba drops the other
+    rules' and the other envs' branches before it compiles (a first call compiles one rule's
+    loop: the table's in 4.8 s against 7.2 s for all four) and numba's cache keeps each loop
+    apart (its key hashes the closure's values)."""
+    pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def train_steps(
@@ -536,15 +568,6 @@ def _train_steps_for(rule, pendulum):
             keys, acting_row = scratch[run, 0], scratch[run, 1]
             run_rng = as_generator(run_rngs[run, 0])
             skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
-            for j in range(n_envs):  # an env not started yet (obs -1) starts its first episode
-                if envs.obs[run, j] < 0:
-                    rng = as_generator(envs.rngs[run, j])
-                    if pendulum:
-                        first, rng = _pendulum_reset(model, rng, envs.real[run, j])
-                    else:
-                        first, rng = _table_reset(model, rng)
-                    store_generator(envs.rngs[run, j], rng)
-                    envs.raw_obs[run, j], envs.obs[run, j] = first, _with_time(model, first, 0)
             count = n_ended[run]
             env = first_step % n_envs  # step t is taken by env t mod E
             s, raw_obs, real, length, total, next_action, env_rng = _env_variables(envs, run, env)
@@ -552,6 +575,12 @@ def _train_steps_for(rule, pendulum):
             for step in range(first_step, first_step + n_steps):
                 if step >= bracket_end:
                     bracket, bracket_end = _epsilon_bracket(step, schedule), step + _BRACKET_STEPS
+                if s < 0:  # the env starts an episode (its first, or the last one ended)
+                    if pendulum:
+                        raw_obs, env_rng = _pendulum_reset(model, env_rng, real, angle_features)
+                    else:
+                        raw_obs, env_rng = _table_reset(model, env_rng)
+                    s = _with_time(model, raw_obs, 0)
                 if rule != 1 or next_action < 0:  # (only SARSA chooses its next action ahead)
                     u, run_rng = next_uniform(run_rng)
                     explore = _below_epsilon(u, step, schedule, bracket)
@@ -568,7 +597,7 @@ def _train_steps_for(rule, pendulum):
 
                 if pendulum:
                     raw_obs, reward, terminated, env_rng = _pendulum_step(
-                        model, env_rng, real, action
+                        model, env_rng, real, action, angle_features
                     )
                 else:
                     raw_obs, reward, terminated, env_rng = _table_step(
@@ -616,11 +645,7 @@ def _train_steps_for(rule, pendulum):
                     ended_lengths[run, count] = length
                     ended_steps[run, count] = step + 1
                     count += 1
-                    if pendulum:
-                        raw_obs, env_rng = _pendulum_reset(model, env_rng, real)
-                    else:
-                        raw_obs, env_rng = _table_reset(model, env_rng)
-                    s, length, total = _with_time(model, raw_obs, 0), 0, 0.0
+                    s, length, total = -1, 0, 0.0  # the env's next step starts a new episode
                 else:
                     s = next_obs
 
@@ -638,17 +663,17 @@ def _train_steps_for(rule, pendulum):
 
 
 TRAIN_STEPS = {
-    (name, pendulum): _train_steps_for(code, pendulum)
+    (name, kind): _train_steps_for(code, kind)
     for name, code in RULE_CODES.items()
-    for pendulum in (False, True)
+    for kind in ENV_KINDS
 }
-"""(``config.update_rule``, whether the env is a pendulum) -> its compiled training loop,
-:func:`train_steps` of that rule and env."""
+"""(``config.update_rule``, :func:`env_kind`) -> its compiled training loop, :func:`train_steps`
+of that rule and env."""
 
 
-def _greedy_episodes_for(pendulum):
-    """:func:`greedy_episodes` compiled for one kind of env (``pendulum`` as in
-    :func:`_train_steps_for`)."""
+def _greedy_episodes_for(kind):
+    """:func:`greedy_episodes` compiled for one kind of env (as :func:`_train_steps_for`)."""
+    pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
@@ -666,7 +691,7 @@ def _greedy_episodes_for(pendulum):
             tie_rng = as_generator(tie_rngs[run, episode])
             skip_keys = skip_map(tie_rng, keys.size)
             if pendulum:
-                raw_obs, env_rng = _pendulum_reset(model, env_rng, state_real)
+                raw_obs, env_rng = _pendulum_reset(model, env_rng, state_real, angle_features)
             else:
                 raw_obs, env_rng = _table_reset(model, env_rng)
             obs, total, elapsed = _with_time(model, raw_obs, 0), 0.0, 0
@@ -676,7 +701,7 @@ def _greedy_episodes_for(pendulum):
                 )
                 if pendulum:
                     raw_obs, reward, terminated, env_rng = _pendulum_step(
-                        model, env_rng, state_real, action
+                        model, env_rng, state_real, action, angle_features
                     )
                 else:
                     raw_obs, reward, terminated, env_rng = _table_step(
@@ -692,9 +717,9 @@ def _greedy_episodes_for(pendulum):
     return greedy_episodes
 
 
-def _blog_test_steps_for(pendulum):
-    """:func:`blog_test_steps` compiled for one kind of env (``pendulum`` as in
-    :func:`_train_steps_for`)."""
+def _blog_test_steps_for(kind):
+    """:func:`blog_test_steps` compiled for one kind of env (as :func:`_train_steps_for`)."""
+    pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, keys, n_steps,
@@ -709,7 +734,7 @@ def _blog_test_steps_for(pendulum):
             real, my_keys = state_real[run, 0], keys[run, 0]
             skip_keys = skip_map(tie_rng, my_keys.size)
             if pendulum:
-                raw_obs, env_rng = _pendulum_reset(model, env_rng, real)
+                raw_obs, env_rng = _pendulum_reset(model, env_rng, real, angle_features)
             else:
                 raw_obs, env_rng = _table_reset(model, env_rng)
             current, total, elapsed, count = _with_time(model, raw_obs, 0), 0.0, 0, 0
@@ -719,7 +744,7 @@ def _blog_test_steps_for(pendulum):
                 )
                 if pendulum:
                     raw_obs, reward, terminated, env_rng = _pendulum_step(
-                        model, env_rng, real, action
+                        model, env_rng, real, action, angle_features
                     )
                 else:
                     raw_obs, reward, terminated, env_rng = _table_step(
@@ -732,7 +757,7 @@ def _blog_test_steps_for(pendulum):
                     count += 1
                     total, elapsed = 0.0, 0
                     if pendulum:
-                        raw_obs, env_rng = _pendulum_reset(model, env_rng, real)
+                        raw_obs, env_rng = _pendulum_reset(model, env_rng, real, angle_features)
                     else:
                         raw_obs, env_rng = _table_reset(model, env_rng)
                 current = _with_time(model, raw_obs, elapsed)
@@ -743,7 +768,7 @@ def _blog_test_steps_for(pendulum):
     return blog_test_steps
 
 
-GREEDY_EPISODES = {pendulum: _greedy_episodes_for(pendulum) for pendulum in (False, True)}
-"""Whether the env is a pendulum -> :func:`greedy_episodes` compiled for it."""
-BLOG_TEST_STEPS = {pendulum: _blog_test_steps_for(pendulum) for pendulum in (False, True)}
-"""Whether the env is a pendulum -> :func:`blog_test_steps` compiled for it."""
+GREEDY_EPISODES = {kind: _greedy_episodes_for(kind) for kind in ENV_KINDS}
+""":func:`env_kind` -> :func:`greedy_episodes` compiled for it."""
+BLOG_TEST_STEPS = {kind: _blog_test_steps_for(kind) for kind in ENV_KINDS}
+""":func:`env_kind` -> :func:`blog_test_steps` compiled for it."""

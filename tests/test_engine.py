@@ -73,7 +73,7 @@ def compiled_observations(model, thetas, theta_dots):
     observations = np.empty(thetas.size, dtype=np.int64)
     for k in range(thetas.size):
         state_real[0], state_real[1] = thetas[k], theta_dots[k]
-        observations[k] = kernels._pendulum_obs(model, state_real)
+        observations[k] = kernels._pendulum_obs(model, state_real, True)
     return observations
 
 
