@@ -249,7 +249,7 @@ def train_runs(
     run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
     scratch = per_run_rows(n_runs, (2, model.n_actions))  # tie keys, double-q's acting row
     envs = kernels.EnvStates(
-        obs=per_run_rows(n_runs, (n_envs,), np.int64, -1),  # -1: not started (the loop starts it)
+        obs=per_run_rows(n_runs, (n_envs,), np.int64, -1),  # -1: its next step starts an episode
         raw_obs=per_run_rows(n_runs, (n_envs,), np.int64),
         real=per_run_rows(n_runs, (n_envs, kernels.PENDULUM_STATE_SIZE)),
         elapsed=per_run_rows(n_runs, (n_envs,), np.int64),

@@ -31,8 +31,13 @@ is seeded with the run's seed, env ``j >= 1`` with the ``j``-th child of
 ``SeedSequence(seed)``. ``R`` runs (seeds) train in parallel on the cores: Python threads,
 each stepping a block of runs in a compiled call that holds no lock; each run's table
 depends on its own seed alone. (numba's ``prange`` ran as fast, but its compiler passes took
-two thirds of a first call's 22 s; without them a first call on a transition table compiles in
-5.3 s.)
+two thirds of a first call's 22 s.)
+
+**One loop per rule and kind of env.** ``TRAIN_STEPS[rule, kind]`` is the loop compiled for
+one update rule and one of ``ENV_KINDS``, both constants that numba resolves before it
+compiles, so each loop holds its own code only, and the evaluation loops likewise. On a fresh
+cache a first call compiles FrozenLake8x8's loop in 4.2 s and Pendulum's in 5.1 s (0.3 s of
+it numba's own start); a later process loads them from the cache.
 """
 
 from __future__ import annotations
@@ -477,7 +482,7 @@ EnvStates = namedtuple(
     "EnvStates",
     [
         # each env j of run r at [r, j]
-        "obs",  # (R, E) int64: its observation, time bucket included; -1: not started
+        "obs",  # (R, E) int64: its observation, time bucket included; -1: to start an episode
         "raw_obs",  # (R, E) int64: without the time bucket (a toy-text env's state)
         "real",  # (R, E, PENDULUM_STATE_SIZE) float64: a pendulum's state
         "elapsed",  # (R, E) int64: the running episode's length
@@ -549,8 +554,9 @@ def _train_steps_for(rule, kind):
         Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
         ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); ``envs`` (an
         :class:`EnvStates`) holds each env ``j`` of run ``r`` at ``[r, j]``, ``j < n_envs``.
-        An env whose ``obs`` is -1 has not started: the loop first starts its first episode (as
-        ``env.reset(seed=...)`` does, its generator seeded so). Each finished episode of run
+        An env whose ``obs`` is -1 (not started, or its episode just ended) starts an episode
+        with its next step (the first as ``env.reset(seed=...)`` does, its generator seeded
+        so). Each finished episode of run
         ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``. ``alpha`` and ``schedule``
         (epsilon's) are schedules as :func:`_scheduled` takes them.
 
