@@ -34,7 +34,7 @@ def configurations() -> dict[str, tuple[tabq.Preset, dict]]:
     )
 
     def with_env(env_config):
-        return dataclasses.replace(full, env=env_config, test=tabq.CheckpointTest(None))
+        return dataclasses.replace(full, env=env_config)  # its test: none, the final table kept
 
     def torques(n_torques, sigma):
         kernel = tuple(tabq.gaussian_kernel_torques(n_torques, sigma=sigma))

@@ -117,7 +117,8 @@ _MAX_SPEED = 8.0
 # Those a step runs every time, and epsilon's bracket (one call site), are inlined into the
 # loops (``inline="always"``); the rest are calls, which compile once instead of at every site
 # (a first call on a fresh cache: Pendulum's loop 11.0 s, with them all inlined 13.1 s; the
-# step's time the same).
+# step's time the same). LLVM still inlines the small calls on scalars into the loop
+# (``_bin_of``, ``_angle_velocity_bins``).
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -380,8 +381,8 @@ def env_kind(model) -> str:
 
 @numba.njit(cache=True, inline="always")
 def _table_reset(model, rng):
-    """A toy-text env's first state of an episode, on one uniform of ``rng``: (the state, its
-    raw observation; ``rng`` stepped)."""
+    """A toy-text env's first state of an episode, on one uniform of ``rng``: (the state, which
+    is its raw observation; ``rng`` stepped)."""
     u, rng = next_uniform(rng)
     return _categorical(model.initial_cumulative, model.initial_cumulative.size, u), rng
 
@@ -408,7 +409,7 @@ def _table_step(model, rng, state, action):
 
 
 @numba.njit(cache=True, inline="always")
-def _pendulum_step(model, rng, state_real, action, angle_features):
+def _pendulum_step(model, state_real, action, angle_features):
     """One step of Pendulum-v1 in place, gymnasium's ``PendulumEnv.step``::
 
         u          = clip(torque, -2, 2)      (its terms in u are tabulated, see env_model)
@@ -416,7 +417,7 @@ def _pendulum_step(model, rng, state_real, action, angle_features):
         theta_dot' = clip(theta_dot + (3 g / (2 l) sin(theta) + 3 / (m l^2) u) dt, -8, 8)
         theta'     = theta + theta_dot' dt
 
-    returns (raw next observation, reward, terminated (never), ``rng`` (unused))."""
+    returns (raw next observation, reward, terminated (never)); it draws no random number."""
     theta, theta_dot = state_real[0], state_real[1]
     costs = (
         _square(state_real[3], model.two)  # normalize(theta)^2
@@ -427,7 +428,7 @@ def _pendulum_step(model, rng, state_real, action, angle_features):
     new_theta_dot = min(max(theta_dot + acceleration * _DT, -_MAX_SPEED), _MAX_SPEED)
     state_real[0] = theta + new_theta_dot * _DT
     state_real[1] = new_theta_dot
-    return _pendulum_obs(model, state_real, angle_features), -costs, False, rng
+    return _pendulum_obs(model, state_real, angle_features), -costs, False
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -520,9 +521,9 @@ def _store_env(envs, run, env, obs, raw_obs, elapsed, episode_return, next_actio
 def _train_steps_for(rule, kind):
     """The training loop compiled for one update rule (its code in ``RULE_CODES``) and one kind
     of env (one of ``ENV_KINDS``): both are constants of the closure, so numba drops the other
-    rules' and the other envs' branches before it compiles (a first call compiles one rule's
-    loop: the table's in 4.8 s against 7.2 s for all four) and numba's cache keeps each loop
-    apart (its key hashes the closure's values)."""
+    rules' and the other envs' branches before it compiles (when the rule became a constant, a
+    first call on a table compiled in 4.8 s instead of 7.2 s for all four rules) and numba's
+    cache keeps each loop apart (its key hashes the closure's values)."""
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
@@ -556,9 +557,9 @@ def _train_steps_for(rule, kind):
         :class:`EnvStates`) holds each env ``j`` of run ``r`` at ``[r, j]``, ``j < n_envs``.
         An env whose ``obs`` is -1 (not started, or its episode just ended) starts an episode
         with its next step (the first as ``env.reset(seed=...)`` does, its generator seeded
-        so). Each finished episode of run
-        ``r`` is appended to ``ended_*[r]`` at ``n_ended[r]``. ``alpha`` and ``schedule``
-        (epsilon's) are schedules as :func:`_scheduled` takes them.
+        so). Each finished episode of run ``r`` is appended to ``ended_*[r]`` at
+        ``n_ended[r]``. ``alpha`` and ``schedule`` (epsilon's) are schedules as
+        :func:`_scheduled` takes them.
 
         The env taking the step and the run's generator are held in local variables, which
         the compiler keeps in registers; with several envs, each step hands over to the next
@@ -602,8 +603,8 @@ def _train_steps_for(rule, kind):
                     action, next_action = next_action, -1
 
                 if pendulum:
-                    raw_obs, reward, terminated, env_rng = _pendulum_step(
-                        model, env_rng, real, action, angle_features
+                    raw_obs, reward, terminated = _pendulum_step(
+                        model, real, action, angle_features
                     )
                 else:
                     raw_obs, reward, terminated, env_rng = _table_step(
@@ -706,8 +707,8 @@ def _greedy_episodes_for(kind):
                     q_tables[run, obs], tie_rng, keys, True, skip_keys
                 )
                 if pendulum:
-                    raw_obs, reward, terminated, env_rng = _pendulum_step(
-                        model, env_rng, state_real, action, angle_features
+                    raw_obs, reward, terminated = _pendulum_step(
+                        model, state_real, action, angle_features
                     )
                 else:
                     raw_obs, reward, terminated, env_rng = _table_step(
@@ -749,8 +750,8 @@ def _blog_test_steps_for(kind):
                     q_tables[run, current], tie_rng, my_keys, True, skip_keys
                 )
                 if pendulum:
-                    raw_obs, reward, terminated, env_rng = _pendulum_step(
-                        model, env_rng, real, action, angle_features
+                    raw_obs, reward, terminated = _pendulum_step(
+                        model, real, action, angle_features
                     )
                 else:
                     raw_obs, reward, terminated, env_rng = _table_step(
