@@ -247,7 +247,7 @@ def train_runs(
     best_q_tables, best_scores = q_tables.copy(), np.full(n_runs, -np.inf)
     run_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
     run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
-    scratch = per_run_rows(n_runs, (2, model.n_actions))  # tie keys, double-q's acting row
+    scratch = per_run_rows(n_runs, (1, model.n_actions))  # double-q's acting row
     envs = kernels.EnvStates(
         obs=per_run_rows(n_runs, (n_envs,), np.int64, -1),  # -1: its next step starts an episode
         raw_obs=per_run_rows(n_runs, (n_envs,), np.int64),
@@ -361,15 +361,13 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
     tie_rngs = env_rngs.copy()  # each episode's ties: a generator seeded as its env is
     returns = np.zeros((len(stacked), n_episodes))
     tables = np.ascontiguousarray(stacked, dtype=np.float64)
-    n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state, tie keys
+    n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state
     state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
-    keys = per_run_rows(n_blocks, (1, model.n_actions))
     greedy_episodes = kernels.GREEDY_EPISODES[kernels.env_kind(model)]
     on_threads(
         returns.size,
         lambda block, first, last: greedy_episodes(
-            model, tables, env_rngs, tie_rngs, returns, first, last, state_real[block, 0],
-            keys[block, 0],
+            model, tables, env_rngs, tie_rngs, returns, first, last, state_real[block, 0]
         ),
     )  # fmt: skip
     return returns if q_tables.ndim == 3 else returns[0]
@@ -414,12 +412,11 @@ class BlogTestRuns:
         seeds = [check_int("seed", seed, 0) for seed in seeds]
         self._model = env_model(env_config)
         n_runs, n_real = len(seeds), kernels.PENDULUM_STATE_SIZE
-        # each run's test env, at [r, 0]: its generators, state, tie keys
+        # each run's test env, at [r, 0]: its generators and state
         self._env_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
         self._env_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
         self._tie_rngs = self._env_rngs.copy()
         self._state_real = per_run_rows(n_runs, (1, n_real))
-        self._keys = per_run_rows(n_runs, (1, self._model.n_actions))
         self.n_runs = n_runs
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
@@ -435,7 +432,7 @@ class BlogTestRuns:
             self.n_runs,
             lambda _, first, last: blog_test_steps(
                 self._model, tables, self._env_rngs, self._tie_rngs, self._state_real,
-                self._keys, self.n_steps, finished, n_finished, first, last,
+                self.n_steps, finished, n_finished, first, last,
             ),
         )  # fmt: skip
         # as BlogTest: the mean of the finished episodes' returns, NaN if none finished

@@ -121,19 +121,6 @@ _MAX_SPEED = 8.0
 # (``_bin_of``, ``_angle_velocity_bins``).
 
 
-@numba.njit(cache=True, _nrt=False)
-def _greedy(q_row, keys):
-    """argmax of ``q_row``; among ties the action with the largest key ``keys[a]``
-    (np.lexsort's choice, as :func:`tabq.greedy_action`)."""
-    best = 0
-    for action in range(1, q_row.size):
-        if q_row[action] > q_row[best]:
-            best = action
-        elif q_row[action] == q_row[best] and keys[action] >= keys[best]:
-            best = action
-    return best
-
-
 @numba.njit(cache=True, inline="always")
 def _max(q_row):
     """max_a Q(s, a), as a loop (no temporary array)."""
@@ -154,10 +141,10 @@ def _expected_value(q_row, epsilon):
 
 
 @numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
-def _double_q_value(q_update_row, q_evaluate_row, rng, keys, random_ties, skip_keys):
+def _double_q_value(q_update_row, q_evaluate_row, rng, random_ties, skip_keys):
     """(Double Q-learning's value of s', ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the
     next ``n_actions`` uniforms of ``rng``; ``rng`` stepped past them)."""
-    action, rng = _greedy_drawing(q_update_row, rng, keys, random_ties, skip_keys)
+    action, rng = _greedy_drawing(q_update_row, rng, random_ties, skip_keys)
     return q_evaluate_row[action], rng
 
 
@@ -176,31 +163,36 @@ def _tied_argmax(q_row, random_ties):
 
 
 @numba.njit(cache=True, _nrt=False)  # a call: it runs only on ties
-def _drawn_ties(q_row, rng, keys):
-    """(:func:`_greedy` with the next ``n_actions`` uniforms of ``rng`` as its tie keys,
+def _drawn_ties(q_row, rng):
+    """(argmax of ``q_row``, among ties the action with the largest of the next ``n_actions``
+    uniforms of ``rng``, its tie keys (np.lexsort's choice, as :func:`tabq.greedy_action`);
     ``rng`` stepped past them)."""
-    for k in range(q_row.size):
-        keys[k], rng = next_uniform(rng)
-    return _greedy(q_row, keys), rng
+    best, best_key = 0, 0.0
+    for action in range(q_row.size):
+        key, rng = next_uniform(rng)
+        greater, tied = q_row[action] > q_row[best], q_row[action] == q_row[best]
+        if action == 0 or greater or (tied and key >= best_key):
+            best, best_key = action, key
+    return best, rng
 
 
 @numba.njit(cache=True, _nrt=False)
-def _greedy_drawing(q_row, rng, keys, random_ties, skip_keys):
-    """(:func:`_greedy` on the next ``n_actions`` uniforms of ``rng``, ``rng`` stepped past
-    them): they are drawn only if there is a tie to break, else skipped by ``skip_keys``
-    (their :func:`skip_map`); the generator ends in the same state either way."""
+def _greedy_drawing(q_row, rng, random_ties, skip_keys):
+    """(:func:`_drawn_ties`'s action, ``rng`` stepped past its ``n_actions`` uniforms): they
+    are drawn only if there is a tie to break, else skipped by ``skip_keys`` (their
+    :func:`skip_map`); the generator ends in the same state either way."""
     best, tied = _tied_argmax(q_row, random_ties)
     if not tied:
         return best, skip(rng, skip_keys)
-    return _drawn_ties(q_row, rng, keys)
+    return _drawn_ties(q_row, rng)
 
 
 @numba.njit(cache=True, inline="always")
-def _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips):
+def _epsilon_greedy(q_row, rng, explore, random_ties, skips):
     """(ε-greedy's action on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning`
     reads its own; ``rng`` stepped past them): the caller drew the first and decided
     ``explore`` (it is below epsilon); a uniformly random action if so (the second uniform
-    picks it), else :func:`_greedy` with the rest as tie keys. Unread uniforms are skipped:
+    picks it), else :func:`_drawn_ties` with the rest as tie keys. Unread uniforms are skipped:
     ``skips`` holds the skip maps of ``n_actions`` and of ``n_actions + 1`` uniforms."""
     skip_keys, skip_all = skips
     if explore:
@@ -210,7 +202,7 @@ def _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips):
     if not tied:
         return best, skip(rng, skip_all)
     _, rng = next_uniform(rng)  # the random action's uniform, unread
-    return _drawn_ties(q_row, rng, keys)
+    return _drawn_ties(q_row, rng)
 
 
 @numba.njit(cache=True, inline="always")
@@ -471,12 +463,12 @@ def _below_epsilon(u, step, schedule, bracket):
 
 
 @numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
-def _sarsa_action(q_row, rng, keys, step, schedule, bracket, random_ties, skips):
+def _sarsa_action(q_row, rng, step, schedule, bracket, random_ties, skips):
     """(SARSA's next action, ``rng`` stepped): the epsilon-greedy choice of step ``step`` in
     s', drawn now, as :func:`tabq.q_learning` draws it, for the target to read its value."""
     u, rng = next_uniform(rng)
     explore = _below_epsilon(u, step, schedule, bracket)
-    return _epsilon_greedy(q_row, rng, keys, explore, random_ties, skips)
+    return _epsilon_greedy(q_row, rng, explore, random_ties, skips)
 
 
 EnvStates = namedtuple(
@@ -553,7 +545,7 @@ def _train_steps_for(rule, kind):
         in place.
 
         Arrays are per run ``r``: ``q_tables[r]``, double-q's ``second_tables[r]``, its generator
-        ``run_rngs[r, 0]``, ``scratch[r]`` (the tie keys, double-q's acting row); ``envs`` (an
+        ``run_rngs[r, 0]``, ``scratch[r, 0]`` (double-q's acting row); ``envs`` (an
         :class:`EnvStates`) holds each env ``j`` of run ``r`` at ``[r, j]``, ``j < n_envs``.
         An env whose ``obs`` is -1 (not started, or its episode just ended) starts an episode
         with its next step (the first as ``env.reset(seed=...)`` does, its generator seeded
@@ -572,7 +564,7 @@ def _train_steps_for(rule, kind):
         """
         for run in range(first_run, last_run):
             q_table, second, n_actions = q_tables[run], second_tables[run], q_tables.shape[2]
-            keys, acting_row = scratch[run, 0], scratch[run, 1]
+            acting_row = scratch[run, 0]
             run_rng = as_generator(run_rngs[run, 0])
             skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
             count = n_ended[run]
@@ -596,9 +588,7 @@ def _train_steps_for(rule, kind):
                         for a in range(n_actions):
                             acting_row[a] = q_table[s, a] + second[s, a]
                         acting = acting_row
-                    action, run_rng = _epsilon_greedy(
-                        acting, run_rng, keys, explore, random_ties, skips
-                    )
+                    action, run_rng = _epsilon_greedy(acting, run_rng, explore, random_ties, skips)
                 else:
                     action, next_action = next_action, -1
 
@@ -625,7 +615,7 @@ def _train_steps_for(rule, kind):
                     if update_second:
                         updated, evaluating = evaluating, updated
                     next_value, run_rng = _double_q_value(
-                        updated, evaluating, run_rng, keys, random_ties, skips[0]
+                        updated, evaluating, run_rng, random_ties, skips[0]
                     )
                 elif rule == 2:  # expected-sarsa: the policy of the next step
                     next_value = _expected_value(q_table[next_obs], _scheduled(step + 1, schedule))
@@ -633,8 +623,8 @@ def _train_steps_for(rule, kind):
                     next_value = 0.0
                 else:  # sarsa: the next step's action, drawn now
                     chosen, run_rng = _sarsa_action(
-                        q_table[next_obs], run_rng, keys, step + 1, schedule, bracket,
-                        random_ties, skips,
+                        q_table[next_obs], run_rng, step + 1, schedule, bracket, random_ties,
+                        skips,
                     )  # fmt: skip
                     next_value = q_table[next_obs, chosen]
                     if not truncated:
@@ -684,28 +674,26 @@ def _greedy_episodes_for(kind):
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
-                        state_real, keys):  # fmt: skip
+                        state_real):  # fmt: skip
         """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair
         ``p`` is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is
         the undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
-        (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_real`` and
-        ``keys`` (``n_actions`` entries) are the block's own scratch; like
+        (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_real`` is the
+        block's own scratch; like
         :func:`train_steps`, it allocates nothing and holds no lock."""
         n_episodes = returns.shape[1]
         for pair in range(first_pair, last_pair):
             run, episode = pair // n_episodes, pair % n_episodes
             env_rng = as_generator(env_rngs[run, episode])
             tie_rng = as_generator(tie_rngs[run, episode])
-            skip_keys = skip_map(tie_rng, keys.size)
+            skip_keys = skip_map(tie_rng, q_tables.shape[2])
             if pendulum:
                 raw_obs, env_rng = _pendulum_reset(model, env_rng, state_real, angle_features)
             else:
                 raw_obs, env_rng = _table_reset(model, env_rng)
             obs, total, elapsed = _with_time(model, raw_obs, 0), 0.0, 0
             while True:
-                action, tie_rng = _greedy_drawing(
-                    q_tables[run, obs], tie_rng, keys, True, skip_keys
-                )
+                action, tie_rng = _greedy_drawing(q_tables[run, obs], tie_rng, True, skip_keys)
                 if pendulum:
                     raw_obs, reward, terminated = _pendulum_step(
                         model, state_real, action, angle_features
@@ -729,26 +717,24 @@ def _blog_test_steps_for(kind):
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
-    def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, keys, n_steps,
+    def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, n_steps,
                         finished_returns, n_finished, first_run, last_run):  # fmt: skip
         """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test
         env (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, stepped on from the last
-        test, pendulum state ``state_real[r, 0]``, tie keys ``keys[r, 0]``): a new episode,
+        test, pendulum state ``state_real[r, 0]``): a new episode,
         then ``n_steps`` greedy steps, the return of each episode that finishes written to
         ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
         for run in range(first_run, last_run):
             env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
-            real, my_keys = state_real[run, 0], keys[run, 0]
-            skip_keys = skip_map(tie_rng, my_keys.size)
+            real = state_real[run, 0]
+            skip_keys = skip_map(tie_rng, q_tables.shape[2])
             if pendulum:
                 raw_obs, env_rng = _pendulum_reset(model, env_rng, real, angle_features)
             else:
                 raw_obs, env_rng = _table_reset(model, env_rng)
             current, total, elapsed, count = _with_time(model, raw_obs, 0), 0.0, 0, 0
             for _ in range(n_steps):
-                action, tie_rng = _greedy_drawing(
-                    q_tables[run, current], tie_rng, my_keys, True, skip_keys
-                )
+                action, tie_rng = _greedy_drawing(q_tables[run, current], tie_rng, True, skip_keys)
                 if pendulum:
                     raw_obs, reward, terminated = _pendulum_step(
                         model, real, action, angle_features
