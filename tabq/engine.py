@@ -31,7 +31,7 @@ from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
 from tabq.learner import TrainResult
-from tabq.pcg64 import generator_states
+from tabq.pcg64 import generator_states, skip_factors
 from tabq.planning import transition_arrays
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
@@ -248,6 +248,7 @@ def train_runs(
     run_rngs = per_run_rows(n_runs, (1, 4), np.uint64)
     run_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
     scratch = per_run_rows(n_runs, (1, model.n_actions))  # double-q's acting row
+    skips = np.stack([skip_factors(model.n_actions), skip_factors(model.n_actions + 1)])
     envs = kernels.EnvStates(
         obs=per_run_rows(n_runs, (n_envs,), np.int64, -1),  # -1: its next step starts an episode
         raw_obs=per_run_rows(n_runs, (n_envs,), np.int64),
@@ -274,7 +275,7 @@ def train_runs(
     def train_block(_, first_run, last_run, first_step, length):
         train_steps(
             model, first_run, last_run, n_envs, q_tables, second_tables, envs, run_rngs,
-            scratch, first_step, length, alpha, config.gamma, epsilon, config.random_ties,
+            scratch, skips, first_step, length, alpha, config.gamma, epsilon, config.random_ties,
             config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
         )  # fmt: skip
 
@@ -363,11 +364,13 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
     tables = np.ascontiguousarray(stacked, dtype=np.float64)
     n_blocks = len(run_blocks(returns.size))  # each block's scratch: its env's state
     state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
+    tie_skip = skip_factors(model.n_actions)  # a greedy step's tie keys, when unread
     greedy_episodes = kernels.GREEDY_EPISODES[kernels.env_kind(model)]
     on_threads(
         returns.size,
         lambda block, first, last: greedy_episodes(
-            model, tables, env_rngs, tie_rngs, returns, first, last, state_real[block, 0]
+            model, tables, env_rngs, tie_rngs, tie_skip, returns, first, last,
+            state_real[block, 0],
         ),
     )  # fmt: skip
     return returns if q_tables.ndim == 3 else returns[0]
@@ -417,6 +420,7 @@ class BlogTestRuns:
         self._env_rngs[:, 0] = generator_states([np.random.default_rng(seed) for seed in seeds])
         self._tie_rngs = self._env_rngs.copy()
         self._state_real = per_run_rows(n_runs, (1, n_real))
+        self._tie_skip = skip_factors(self._model.n_actions)
         self.n_runs = n_runs
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
@@ -431,7 +435,8 @@ class BlogTestRuns:
         on_threads(
             self.n_runs,
             lambda _, first, last: blog_test_steps(
-                self._model, tables, self._env_rngs, self._tie_rngs, self._state_real,
+                self._model, tables, self._env_rngs, self._tie_rngs, self._tie_skip,
+                self._state_real,
                 self.n_steps, finished, n_finished, first, last,
             ),
         )  # fmt: skip

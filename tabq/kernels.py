@@ -529,6 +529,7 @@ def _train_steps_for(rule, kind):
         envs,
         run_rngs,
         scratch,
+        skip_factors,
         first_step,
         n_steps,
         alpha,
@@ -550,7 +551,8 @@ def _train_steps_for(rule, kind):
         An env whose ``obs`` is -1 (not started, or its episode just ended) starts an episode
         with its next step (the first as ``env.reset(seed=...)`` does, its generator seeded
         so). Each finished episode of run ``r`` is appended to ``ended_*[r]`` at
-        ``n_ended[r]``. ``alpha`` and ``schedule`` (epsilon's) are schedules as
+        ``n_ended[r]``. ``skip_factors`` holds :func:`tabq.pcg64.skip_factors` of ``n_actions``
+        and ``n_actions + 1`` uniforms; ``alpha`` and ``schedule`` (epsilon's) are schedules as
         :func:`_scheduled` takes them.
 
         The env taking the step and the run's generator are held in local variables, which
@@ -566,7 +568,7 @@ def _train_steps_for(rule, kind):
             q_table, second, n_actions = q_tables[run], second_tables[run], q_tables.shape[2]
             acting_row = scratch[run, 0]
             run_rng = as_generator(run_rngs[run, 0])
-            skips = (skip_map(run_rng, n_actions), skip_map(run_rng, n_actions + 1))
+            skips = (skip_map(run_rng, skip_factors[0]), skip_map(run_rng, skip_factors[1]))
             count = n_ended[run]
             env = first_step % n_envs  # step t is taken by env t mod E
             s, raw_obs, real, length, total, next_action, env_rng = _env_variables(envs, run, env)
@@ -673,12 +675,13 @@ def _greedy_episodes_for(kind):
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
-    def greedy_episodes(model, q_tables, env_rngs, tie_rngs, returns, first_pair, last_pair,
-                        state_real):  # fmt: skip
+    def greedy_episodes(model, q_tables, env_rngs, tie_rngs, skip_factors, returns, first_pair,
+                        last_pair, state_real):  # fmt: skip
         """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair
         ``p`` is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is
         the undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
-        (transitions and resets) and ``tie_rngs[r, j]`` (random ties). ``state_real`` is the
+        (transitions and resets) and ``tie_rngs[r, j]`` (random ties; ``skip_factors`` those
+        of its ``n_actions`` tie keys). ``state_real`` is the
         block's own scratch; like
         :func:`train_steps`, it allocates nothing and holds no lock."""
         n_episodes = returns.shape[1]
@@ -686,7 +689,7 @@ def _greedy_episodes_for(kind):
             run, episode = pair // n_episodes, pair % n_episodes
             env_rng = as_generator(env_rngs[run, episode])
             tie_rng = as_generator(tie_rngs[run, episode])
-            skip_keys = skip_map(tie_rng, q_tables.shape[2])
+            skip_keys = skip_map(tie_rng, skip_factors)
             if pendulum:
                 raw_obs, env_rng = _pendulum_reset(model, env_rng, state_real, angle_features)
             else:
@@ -717,7 +720,7 @@ def _blog_test_steps_for(kind):
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
-    def blog_test_steps(model, q_tables, env_rngs, tie_rngs, state_real, n_steps,
+    def blog_test_steps(model, q_tables, env_rngs, tie_rngs, skip_factors, state_real, n_steps,
                         finished_returns, n_finished, first_run, last_run):  # fmt: skip
         """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test
         env (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, stepped on from the last
@@ -727,7 +730,7 @@ def _blog_test_steps_for(kind):
         for run in range(first_run, last_run):
             env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
             real = state_real[run, 0]
-            skip_keys = skip_map(tie_rng, q_tables.shape[2])
+            skip_keys = skip_map(tie_rng, skip_factors)
             if pendulum:
                 raw_obs, env_rng = _pendulum_reset(model, env_rng, real, angle_features)
             else:

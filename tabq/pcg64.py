@@ -20,16 +20,17 @@ the state stays in registers from one draw to the next instead of going through 
 
 **Skipping ahead.** The loop often has no use for some of the uniforms it must consume to stay
 in step with the scalar loop (the tie keys of a state without ties). ``delta`` steps of ``x ->
-M x + c`` are one affine map ``x -> M^delta x + c (1 + M + ... + M^(delta-1))``:
-:func:`skip_map` composes it from tabulated pairs for ``delta = 2^k``, one per set bit of
-``delta``, as numpy's ``PCG64.advance`` does, and :func:`skip` applies it in one step, so a
-loop that skips the same count again and again computes its map once.
+M x + c`` are one affine map ``x -> M^delta x + c (1 + M + ... + M^(delta-1))``. Its two
+factors depend on ``delta`` alone and are computed once, in Python (:func:`skip_factors`);
+compiled code folds in its generator's increment (:func:`skip_map`) and applies the map in
+one step (:func:`skip`), so a loop that skips the same count again and again computes its map
+once.
 
 >>> row = generator_states([np.random.default_rng(7)])[0]
 >>> uniform, generator = next_uniform(as_generator(row))
 >>> bool(uniform == np.random.default_rng(7).random())
 True
->>> generator = skip(generator, skip_map(generator, 1000))
+>>> generator = skip(generator, skip_map(generator, skip_factors(1000)))
 >>> store_generator(row, generator)
 >>> expected = np.random.default_rng(7)
 >>> _ = expected.random(1001)
@@ -52,6 +53,7 @@ __all__ = [
     "generator_states",
     "next_uniform",
     "skip",
+    "skip_factors",
     "skip_map",
     "store_generator",
     "store_generator_states",
@@ -59,20 +61,8 @@ __all__ = [
 
 _MULTIPLIER = 0x2360ED051FC65DA44385DF649FCCF645
 _WORD = 1 << 64
-
-
-def _jump_table() -> np.ndarray:
-    """Row k: ``M^(2^k)`` and ``1 + M + ... + M^(2^k - 1)`` (mod 2^128), as four uint64."""
-    rows, multiplier, increment_factor = [], _MULTIPLIER, 1
-    for _ in range(64):
-        rows.append([multiplier // _WORD, multiplier % _WORD])
-        rows[-1] += [increment_factor // _WORD, increment_factor % _WORD]
-        increment_factor = increment_factor * (multiplier + 1) % _WORD**2
-        multiplier = multiplier * multiplier % _WORD**2
-    return np.array(rows, dtype=np.uint64)
-
-
-_JUMPS = _jump_table()
+_MODULUS = _WORD * _WORD  # 2^128
+_MULTIPLIER_HIGH, _MULTIPLIER_LOW = np.uint64(_MULTIPLIER // _WORD), np.uint64(_MULTIPLIER % _WORD)
 
 
 def generator_states(generators: Sequence[np.random.Generator]) -> np.ndarray:
@@ -140,9 +130,8 @@ def store_generator(row, generator) -> None:
 @numba.njit(cache=True, inline="always")
 def next_uniform(generator) -> tuple:
     """(the next uniform of ``generator``, the generator stepped past it)."""
-    multiplier = _JUMPS[0]
     high, low = _affine_128(
-        generator[0], generator[1], multiplier[0], multiplier[1], generator[2], generator[3]
+        generator[0], generator[1], _MULTIPLIER_HIGH, _MULTIPLIER_LOW, generator[2], generator[3]
     )
     xored = high ^ low
     rotation = high >> np.uint64(58)
@@ -151,25 +140,29 @@ def next_uniform(generator) -> tuple:
     return uniform, (high, low, generator[2], generator[3])
 
 
-@numba.njit(cache=True, _nrt=False)
-def skip_map(generator, delta) -> tuple:
+def skip_factors(delta: int) -> np.ndarray:
+    """``M^delta`` and ``1 + M + ... + M^(delta - 1)`` (mod 2^128), the factors of the map that
+    skips ``delta`` uniforms, as four uint64 (the high and low word of each) for
+    :func:`skip_map`. The sum is ``(M^delta - 1) / (M - 1)``, and that division is exact on the
+    power taken modulo ``(M - 1) 2^128``."""
+    if delta < 0:
+        raise ValueError(f"delta must be a count of uniforms (>= 0), got {delta}")
+    power = pow(_MULTIPLIER, delta, (_MULTIPLIER - 1) * _MODULUS)
+    series = (power - 1) // (_MULTIPLIER - 1) % _MODULUS
+    power %= _MODULUS
+    words = [power // _WORD, power % _WORD, series // _WORD, series % _WORD]
+    return np.array(words, dtype=np.uint64)
+
+
+@numba.njit(cache=True, inline="always")
+def skip_map(generator, factors) -> tuple:
     """The affine map ``x -> A x + B`` (mod 2^128) that skips ``delta`` uniforms of
-    ``generator`` (its increment folded into ``B``), as a tuple of four uint64: A's high and
-    low word, B's. It composes one tabulated jump per set bit of ``delta``, as numpy's
-    ``PCG64.advance`` does; :func:`skip` then applies it in one step."""
-    zero, one = np.uint64(0), np.uint64(1)
-    a_high, a_low, b_high, b_low = zero, one, zero, zero
-    for k in range(64):
-        if delta >> k == 0:
-            break
-        if delta >> k & 1:
-            jump = _JUMPS[k]  # x -> jump_multiplier x + increment * jump_increment_factor
-            add_high, add_low = _affine_128(
-                generator[2], generator[3], jump[2], jump[3], zero, zero
-            )
-            a_high, a_low = _affine_128(a_high, a_low, jump[0], jump[1], zero, zero)
-            b_high, b_low = _affine_128(b_high, b_low, jump[0], jump[1], add_high, add_low)
-    return a_high, a_low, b_high, b_low
+    ``generator``, from ``factors = skip_factors(delta)``: ``A = M^delta``, ``B = increment (1
+    + M + ... + M^(delta - 1))``, as four uint64 (A's high and low word, B's) for
+    :func:`skip`."""
+    zero = np.uint64(0)
+    b_high, b_low = _affine_128(generator[2], generator[3], factors[2], factors[3], zero, zero)
+    return factors[0], factors[1], b_high, b_low
 
 
 @numba.njit(cache=True, inline="always")

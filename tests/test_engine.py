@@ -33,6 +33,7 @@ from tabq.pcg64 import (
     generator_states,
     next_uniform,
     skip,
+    skip_factors,
     skip_map,
     store_generator,
     store_generator_states,
@@ -45,9 +46,9 @@ from tabq.wrappers import angle_features, bin_indices
 
 
 @numba.njit
-def skip_uniforms(states, delta):
+def skip_uniforms(states, factors):
     generator = as_generator(states[0])
-    store_generator(states[0], skip(generator, skip_map(generator, delta)))
+    store_generator(states[0], skip(generator, skip_map(generator, factors)))
 
 
 @numba.njit
@@ -237,10 +238,25 @@ def test_envs_of_a_run_take_steps_in_turn():
     assert result.episode_lengths[0].tolist() == [100] * 8
 
 
-@pytest.mark.parametrize("delta", [1, 2, 5, 11, 1000, 2**40 + 3])
+def test_pcg64_skip_factors_are_the_multipliers_power_and_its_series():
+    multiplier, word = 0x2360ED051FC65DA44385DF649FCCF645, 2**64
+
+    def words(x):
+        return [x // word, x % word]
+
+    assert skip_factors(0).tolist() == [0, 1, 0, 0]  # the identity map
+    assert skip_factors(1).tolist() == words(multiplier) + [0, 1]
+    assert skip_factors(2).tolist() == words(multiplier**2 % word**2) + words(1 + multiplier)
+    series = sum(multiplier**k for k in range(5)) % word**2
+    assert skip_factors(5).tolist() == words(multiplier**5 % word**2) + words(series)
+    with pytest.raises(ValueError, match=r"delta must be a count of uniforms \(>= 0\), got -1"):
+        skip_factors(-1)
+
+
+@pytest.mark.parametrize("delta", [0, 1, 2, 5, 11, 1000, 2**40 + 3])
 def test_pcg64_skip_map_skips_as_numpys_advance(delta):
     states = generator_states([np.random.default_rng(3)])
-    skip_uniforms(states, delta)
+    skip_uniforms(states, skip_factors(delta))
     expected = np.random.default_rng(3)
     expected.bit_generator.advance(delta)
     assert [draw_uniform(states) for _ in range(3)] == expected.random(3).tolist()
