@@ -36,8 +36,9 @@ two thirds of a first call's 22 s.)
 **One loop per rule and kind of env.** ``TRAIN_STEPS[rule, kind]`` is the loop compiled for
 one update rule and one of ``ENV_KINDS``, both constants that numba resolves before it
 compiles, so each loop holds its own code only, and the evaluation loops likewise. On a fresh
-cache a first call compiles FrozenLake8x8's loop in 4.2 s and Pendulum's in 5.1 s (0.3 s of
-it numba's own start); a later process loads them from the cache.
+cache a first call compiles FrozenLake8x8's loop in 3.5 s and Pendulum's in 4.3 s (0.3 s of
+it numba's own start); a later process loads them from the cache in 0.3 s
+(``benchmarks/compile_cost.py``).
 """
 
 from __future__ import annotations
@@ -114,14 +115,16 @@ _DT = 0.05  # Pendulum-v1's time step and maximal speed
 _MAX_SPEED = 8.0
 
 # Every compiled function here counts no references (``_nrt=False``, see :func:`train_steps`).
-# Those a step runs every time, and epsilon's bracket (one call site), are inlined into the
-# loops (``inline="always"``); the rest are calls, which compile once instead of at every site
-# (a first call on a fresh cache: Pendulum's loop 11.0 s, with them all inlined 13.1 s; the
-# step's time the same). LLVM still inlines the small calls on scalars into the loop
-# (``_bin_of``, ``_angle_velocity_bins``).
+# Numba inlines (``inline="always"``) those that take the model, the loop's tuples or its
+# state apart; the small ones on scalars and rows are calls, which numba compiles once and LLVM
+# inlines into the loops (``_max``, ``_tied_argmax``, ``_bin_of``, ``_angle_velocity_bins``,
+# and the generator's ``next_uniform``): a first call on a fresh cache compiles Pendulum's loop
+# in 4.3 s with those five calls, in 4.7 s with the first two and ``next_uniform`` inlined by
+# numba (benchmarks/compile_cost.py), and FrozenLake8x8's step takes 30.2 ns against 31.7.
+# Those a step does not run every time are calls (they compile once instead of at every site).
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _max(q_row):
     """max_a Q(s, a), as a loop (no temporary array)."""
     best = q_row[0]
@@ -148,7 +151,7 @@ def _double_q_value(q_update_row, q_evaluate_row, rng, random_ties, skip_keys):
     return q_evaluate_row[action], rng
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)
 def _tied_argmax(q_row, random_ties):
     """(the first maximizer of ``q_row``, np.argmax's choice; whether random ties have a tie
     to break)."""

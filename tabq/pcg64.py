@@ -127,7 +127,7 @@ def store_generator(row, generator) -> None:
     row[0], row[1] = generator[0], generator[1]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, _nrt=False)  # a call, which LLVM inlines: compiled once
 def next_uniform(generator) -> tuple:
     """(the next uniform of ``generator``, the generator stepped past it)."""
     high, low = _affine_128(
