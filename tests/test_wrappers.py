@@ -183,6 +183,9 @@ def test_angle_features_need_pendulums_observation():
 
 
 @pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
+# Pendulum's own action space, Box [-2, 2], kept by the first two (no DiscreteActions), draws
+# gymnasium's advice to normalize a Box action space: advice about Pendulum, not the wrappers
+@pytest.mark.filterwarnings("ignore:.*For Box action spaces, we recommend using a symmetric")
 @pytest.mark.parametrize(
     "wrap",
     [
