@@ -237,9 +237,13 @@ def train_runs(
     n_runs, n_steps = len(seeds), config.n_steps
 
     double_q = config.update_rule == "double-q"
-    q_tables = np.zeros((n_runs, model.n_states, model.n_actions))
-    # double-q's second tables (a placeholder for the other rules); it acts on their mean
-    second_tables = np.zeros_like(q_tables) if double_q else np.zeros((n_runs, 1, 1))
+    table_shape = (model.n_states, model.n_actions)
+    # the loop steps each run's table in rows padded from the next run's (no cache line holds
+    # two runs' entries); q_tables[r] is the table itself. double-q's second tables (for the
+    # other rules a placeholder): it acts on the mean of both
+    padded_tables = per_run_rows(n_runs, table_shape)
+    padded_second = per_run_rows(n_runs, table_shape) if double_q else np.zeros((n_runs, 1, 1))
+    q_tables, second_tables = padded_tables[:, : model.n_states], padded_second[:, : model.n_states]
 
     def acting_tables():
         return (q_tables + second_tables) / 2 if double_q else q_tables
@@ -274,7 +278,7 @@ def train_runs(
 
     def train_block(_, first_run, last_run, first_step, length):
         train_steps(
-            model, first_run, last_run, n_envs, q_tables, second_tables, envs, run_rngs,
+            model, first_run, last_run, n_envs, padded_tables, padded_second, envs, run_rngs,
             scratch, skips, first_step, length, alpha, config.gamma, epsilon, config.random_ties,
             config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
         )  # fmt: skip
@@ -309,7 +313,7 @@ def train_runs(
                     refresh=False,
                 )
 
-    q_tables = acting_tables()
+    q_tables = np.ascontiguousarray(acting_tables())
     return RunsResult(
         q_tables=q_tables,
         best_q_tables=best_q_tables if test_scores else q_tables.copy(),
