@@ -440,8 +440,7 @@ class BlogTestRuns:
             self.n_runs,
             lambda _, first, last: blog_test_steps(
                 self._model, tables, self._env_rngs, self._tie_rngs, self._tie_skip,
-                self._state_real,
-                self.n_steps, finished, n_finished, first, last,
+                self._state_real, self.n_steps, finished, n_finished, first, last,
             ),
         )  # fmt: skip
         # as BlogTest: the mean of the finished episodes' returns, NaN if none finished

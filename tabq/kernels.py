@@ -684,8 +684,7 @@ def _greedy_episodes_for(kind):
         ``p`` is table ``p // n_episodes``, episode ``p % n_episodes``): ``returns[r, j]`` is
         the undiscounted return of table ``r`` on the episode of generators ``env_rngs[r, j]``
         (transitions and resets) and ``tie_rngs[r, j]`` (random ties; ``skip_factors`` those
-        of its ``n_actions`` tie keys). ``state_real`` is the
-        block's own scratch; like
+        of its ``n_actions`` tie keys). ``state_real`` is the block's own scratch; like
         :func:`train_steps`, it allocates nothing and holds no lock."""
         n_episodes = returns.shape[1]
         for pair in range(first_pair, last_pair):
@@ -727,9 +726,9 @@ def _blog_test_steps_for(kind):
                         finished_returns, n_finished, first_run, last_run):  # fmt: skip
         """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test
         env (generators ``env_rngs[r, 0]``, ``tie_rngs[r, 0]``, stepped on from the last
-        test, pendulum state ``state_real[r, 0]``): a new episode,
-        then ``n_steps`` greedy steps, the return of each episode that finishes written to
-        ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
+        test, pendulum state ``state_real[r, 0]``, ``skip_factors`` those of ``n_actions`` tie
+        keys): a new episode, then ``n_steps`` greedy steps, the return of each episode that
+        finishes written to ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
         for run in range(first_run, last_run):
             env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
             real = state_real[run, 0]
