@@ -2,14 +2,15 @@
 
     python benchmarks/pendulum_ablations.py [--seeds 20] [--episodes 500]
 
-Notebook 05 trains its Pendulum ablations for 1,024,000 steps a seed, so that the whole series
-runs in minutes under nbmake (at 80M steps its twelve configurations of 20 seeds would take
-about 13 minutes on two cores). Here the same configurations (notebook 05's base: angle
-features in 21 x 21 bins, 9 kernel torques; one change at a time) train with the ``pendulum``
-preset's learning instead: 80M steps, alpha falling linearly from 0.2 to 0.01, epsilon's slow
-decay. Each final table is scored on fresh episodes (``tabq.held_out_returns``: episode j is
-gymnasium's env seeded ``tabq.EVALUATION_SEED + j``, never used in training): the mean over
-seeds and its 95% percentile-bootstrap interval (``tabq.bootstrap_ci``), as a markdown table.
+Notebook 05 trains its Pendulum ablations for 1,024,000 steps a seed (its resolution ablation
+also for 8 times that), so that the whole series runs in minutes under nbmake (at 80M steps its
+twelve configurations of 20 seeds would take about 13 minutes on two cores). Here the same
+configurations (notebook 05's base: angle features in 21 x 21 bins, 9 kernel torques; one
+change at a time) train with the ``pendulum`` preset's learning instead: 80M steps, alpha
+falling linearly from 0.2 to 0.01, epsilon's slow decay. Each final table is scored on fresh
+episodes (``tabq.held_out_returns``: episode j is gymnasium's env seeded ``tabq.EVALUATION_SEED
++ j``, never used in training): the mean over seeds and its 95% percentile-bootstrap interval
+(``tabq.bootstrap_ci``), as a markdown table.
 """
 
 from __future__ import annotations
