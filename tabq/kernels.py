@@ -43,13 +43,16 @@ it numba's own start); a later process loads them from the cache in 0.3 s
 
 from __future__ import annotations
 
+import hashlib
 from collections import namedtuple
+from pathlib import Path
 
 import numba
 import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
+from tabq import pcg64
 from tabq.pcg64 import as_generator, next_uniform, skip, skip_map, store_generator
 
 __all__ = [
@@ -513,6 +516,14 @@ def _store_env(envs, run, env, obs, raw_obs, elapsed, episode_return, next_actio
     store_generator(envs.rngs[run, env], rng)
 
 
+_LINKED_SOURCE = hashlib.sha256(Path(pcg64.__file__).read_bytes()).hexdigest()
+"""The digest of :mod:`tabq.pcg64`'s source, whose generator the loops' machine code holds.
+numba's cache tells a stale entry by the file that defines the cached function (this one) and
+by the function's own code and closure, not by the files of the functions it calls (a
+limitation its documentation states): each loop holds this digest in its closure, so that an
+edit of pcg64.py alone recompiles the loops instead of loading the old machine code."""
+
+
 def _train_steps_for(rule, kind):
     """The training loop compiled for one update rule (its code in ``RULE_CODES``) and one kind
     of env (one of ``ENV_KINDS``): both are constants of the closure, so numba drops the other
@@ -520,6 +531,7 @@ def _train_steps_for(rule, kind):
     first call on a table compiled in 4.8 s instead of 7.2 s for all four rules) and numba's
     cache keeps each loop apart (its key hashes the closure's values)."""
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
+    linked_source = _LINKED_SOURCE  # in the closure: numba's cache key holds it
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def train_steps(
@@ -567,6 +579,7 @@ def _train_steps_for(rule, kind):
         blocks of runs on the cores at once (:func:`tabq.engine.train_runs`); each run's rows
         end in a cache line of their own.
         """
+        _ = linked_source  # read, so that the closure holds it (see _LINKED_SOURCE)
         for run in range(first_run, last_run):
             q_table, second, n_actions = q_tables[run], second_tables[run], q_tables.shape[2]
             acting_row = scratch[run, 0]
@@ -676,6 +689,7 @@ of that rule and env."""
 def _greedy_episodes_for(kind):
     """:func:`greedy_episodes` compiled for one kind of env (as :func:`_train_steps_for`)."""
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
+    linked_source = _LINKED_SOURCE  # in the closure: numba's cache key holds it
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def greedy_episodes(model, q_tables, env_rngs, tie_rngs, skip_factors, returns, first_pair,
@@ -686,6 +700,7 @@ def _greedy_episodes_for(kind):
         (transitions and resets) and ``tie_rngs[r, j]`` (random ties; ``skip_factors`` those
         of its ``n_actions`` tie keys). ``state_real`` is the block's own scratch; like
         :func:`train_steps`, it allocates nothing and holds no lock."""
+        _ = linked_source  # read, so that the closure holds it (see _LINKED_SOURCE)
         n_episodes = returns.shape[1]
         for pair in range(first_pair, last_pair):
             run, episode = pair // n_episodes, pair % n_episodes
@@ -720,6 +735,7 @@ def _greedy_episodes_for(kind):
 def _blog_test_steps_for(kind):
     """:func:`blog_test_steps` compiled for one kind of env (as :func:`_train_steps_for`)."""
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
+    linked_source = _LINKED_SOURCE  # in the closure: numba's cache key holds it
 
     @numba.njit(cache=True, nogil=True, _nrt=False)
     def blog_test_steps(model, q_tables, env_rngs, tie_rngs, skip_factors, state_real, n_steps,
@@ -729,6 +745,7 @@ def _blog_test_steps_for(kind):
         test, pendulum state ``state_real[r, 0]``, ``skip_factors`` those of ``n_actions`` tie
         keys): a new episode, then ``n_steps`` greedy steps, the return of each episode that
         finishes written to ``finished_returns[r]`` (their number to ``n_finished[r]``)."""
+        _ = linked_source  # read, so that the closure holds it (see _LINKED_SOURCE)
         for run in range(first_run, last_run):
             env_rng, tie_rng = as_generator(env_rngs[run, 0]), as_generator(tie_rngs[run, 0])
             real = state_real[run, 0]

@@ -3,9 +3,11 @@
 import dataclasses
 import json
 import os
+import shutil
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -426,3 +428,37 @@ def test_a_second_process_compiles_nothing_and_loads_each_rules_own_loop(tmp_pat
     assert second["compiled"] == 0
     assert second["tables"] == first["tables"]
     assert first["tables"]["sarsa"] != first["tables"]["q-learning"]
+
+
+EDITED_RUN = """
+import json
+import tabq
+
+env, config = tabq.EnvConfig("FrozenLake-v1"), tabq.QLearningConfig(n_steps=3_000)
+table = tabq.engine.train_runs(env, config, seeds=[0], progress=False).q_tables[0].tolist()
+print(json.dumps({"package": tabq.__file__, "table": table}))
+"""
+
+
+def test_an_edit_of_pcg64_alone_recompiles_the_loops_that_inline_its_generator(tmp_path):
+    package = tmp_path / "tabq"  # a copy of tabq, imported in place of the installed one
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(Path(kernels.__file__).parent, package, ignore=ignore)
+    child_env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def run():
+        done = subprocess.run(
+            [sys.executable, "-c", EDITED_RUN],
+            cwd=tmp_path, env=child_env, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        return json.loads(done.stdout)
+
+    before = run()
+    assert before["package"] == str(package / "__init__.py")
+    generator = package / "pcg64.py"
+    source = generator.read_text()
+    edited = source.replace("return uniform, (high, low", "return 1.0 - uniform, (high, low")
+    assert edited != source
+    generator.write_text(edited)  # kernels.py untouched: only its loops' closures can tell
+    after = run()
+    assert after["table"] != before["table"]
