@@ -8,8 +8,8 @@ numba cache directory, one fresh process times its first ``tabq.engine.train_run
 first ``tabq.engine.held_out_returns`` (the evaluation loop); then a second process, on the
 same cache, does the same. Each process also counts the functions numba compiled (tabq's and
 numba's own, its ``numba:compile`` events; a function loaded from the cache is not compiled):
-a second process should compile none. The median of ``K`` repeats
-(default 3), each on a new cache, is reported. Target: a first call compiles in <= 5 s.
+a second process should compile none. The median of ``K`` repeats (default 3), each on a new
+cache, is reported. Target: a first call compiles in <= 5 s.
 """
 
 from __future__ import annotations

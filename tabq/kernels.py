@@ -121,9 +121,9 @@ _MAX_SPEED = 8.0
 # Numba inlines (``inline="always"``) those that take the model, the loop's tuples or its
 # state apart; the small ones on scalars and rows are calls, which numba compiles once and LLVM
 # inlines into the loops (``_max``, ``_tied_argmax``, ``_bin_of``, ``_angle_velocity_bins``,
-# and the generator's ``next_uniform``): a first call on a fresh cache compiles Pendulum's loop
-# in 4.3 s with those five calls, in 4.7 s with the first two and ``next_uniform`` inlined by
-# numba (benchmarks/compile_cost.py), and FrozenLake8x8's step takes 30.2 ns against 31.7.
+# and the generator's ``next_uniform``): on fresh caches Pendulum's loop compiled in 4.3 s
+# with those five calls (benchmarks/compile_cost.py), in 4.7 s with the first two and
+# ``next_uniform`` inlined by numba, and FrozenLake8x8's step took 30.2 ns against 31.7.
 # Those a step does not run every time are calls (they compile once instead of at every site).
 
 
