@@ -23,7 +23,8 @@ def check_writable(path: str | Path) -> Path:
     Raises:
         ValueError: if ``path`` is a directory, a symlink or another non-regular file, or a
             folder on its way is a file.
-        PermissionError: if its folder (or the first existing one above) is not writable.
+        PermissionError: if no file can be created in its folder (or the first existing one
+            above), as found by creating and removing one.
     """
     path = Path(path)
     if path.is_symlink():
@@ -36,8 +37,14 @@ def check_writable(path: str | Path) -> Path:
         folder = folder.parent
     if not folder.is_dir():
         raise ValueError(f"cannot write {path}: {folder} is a file, not a folder")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise PermissionError(f"cannot write {path}: {folder} is not writable")
+    try:  # a real file, not os.access: root passes that everywhere, /proc and read-only mounts too
+        handle, probe = tempfile.mkstemp(dir=folder, prefix=".tabq-probe.", suffix=".tmp")
+    except OSError as error:
+        raise PermissionError(
+            f"cannot write {path}: no file can be created in {folder} ({error.strerror})"
+        ) from None
+    os.close(handle)
+    os.remove(probe)
     return path
 
 

@@ -62,3 +62,17 @@ def test_a_path_under_a_file_is_refused(tmp_path):
 def test_missing_folders_are_created(tmp_path):
     path = write_atomically(tmp_path / "a" / "b" / "run.npz", b"data")
     assert path.read_bytes() == b"data"
+
+
+def test_a_folder_that_takes_no_files_is_refused_before_writing():
+    # /proc refuses new files even to root, for whom os.access(W_OK) is true everywhere
+    with pytest.raises(
+        PermissionError, match="cannot write /proc/run.npz: no file can be created in /proc"
+    ):
+        check_writable("/proc/run.npz")
+
+
+def test_the_check_leaves_nothing_behind(tmp_path):
+    check_writable(tmp_path / "run.npz")
+    check_writable(tmp_path / "new" / "run.npz")
+    assert list(tmp_path.iterdir()) == []
