@@ -9,6 +9,7 @@ the best test score). A run file from a stranger is data, never code. Loading it
   reads no more bytes than that shape needs, so a tiny file cannot claim gigabytes;
 - checks the whole configuration (every field, its type and range, the env id against an
   allowlist) before anything is built, so a file cannot make gymnasium import a module;
+  JSON that could be read two ways (a key given twice) is refused;
 - bounds the time limit, the map, the bins and the table, so evaluating it ends.
 
 The same preset and seed give a byte-identical file (fixed zip timestamps, no wall-clock
@@ -138,11 +139,20 @@ def _check_config_header(shape, dtype) -> None:
         raise ValueError(f"config is longer than {MAX_CONFIG_CHARS} characters")
 
 
+def _object_without_duplicate_keys(pairs: list[tuple[str, object]]) -> dict:
+    """A JSON object as a dict, refusing a key given twice (json keeps the last silently)."""
+    config = dict(pairs)
+    if len(config) != len(pairs):
+        duplicates = sorted({key for key, _ in pairs if sum(k == key for k, _ in pairs) > 1})
+        raise ValueError(f"a key is given twice: {', '.join(duplicates)[:80]}")
+    return config
+
+
 def _parse_config(text: str) -> tuple[Preset, int, float | None]:
     try:
-        config = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ValueError(f"config is not valid JSON ({error})") from None
+        config = json.loads(text, object_pairs_hook=_object_without_duplicate_keys)
+    except ValueError as error:  # JSONDecodeError, a key twice, an integer of 4,300+ digits
+        raise ValueError(f"config is not valid JSON ({str(error)[:200]})") from None
     except RecursionError:
         raise ValueError("config is nested too deeply") from None
     if not isinstance(config, dict) or config.get("format") != RUN_FORMAT:

@@ -193,6 +193,20 @@ def test_a_config_that_is_not_json_is_refused(tmp_path):
         load_run(path)
 
 
+def test_a_config_that_gives_a_key_twice_is_refused(tmp_path):
+    config = np.array('{"format": "tabq-run/2", "seed": 0, "seed": 5}')
+    path = write_npz(tmp_path / "run.npz", q_table=np.zeros((16, 4)), config=config)
+    with pytest.raises(ValueError, match="config is not valid JSON .a key is given twice: seed."):
+        load_run(path)
+
+
+def test_an_integer_too_long_to_parse_is_refused_as_invalid_json(tmp_path):
+    config = np.array('{"format": "tabq-run/2", "seed": 1' + "0" * 5000 + "}")
+    path = write_npz(tmp_path / "run.npz", q_table=np.zeros((16, 4)), config=config)
+    with pytest.raises(ValueError, match="config is not valid JSON .Exceeds the limit"):
+        load_run(path)
+
+
 def test_a_deeply_nested_config_is_refused(tmp_path):
     config = np.array("[" * 30_000 + "]" * 30_000)
     path = write_npz(tmp_path / "run.npz", q_table=np.zeros((16, 4)), config=config)
