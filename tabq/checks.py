@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+from collections.abc import Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -28,6 +29,7 @@ __all__ = [
     "check_int",
     "check_q_table",
     "check_real",
+    "check_seeds",
 ]
 
 
@@ -57,6 +59,21 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
             expected = f"in [{low}, {high}]"
         raise ValueError(f"{name} must be an integer {expected}, got {value}")
     return value
+
+
+def check_seeds(seeds) -> list[int]:
+    """``seeds`` as a non-empty list of Python ints, each an integer ``>= 0``.
+
+    Raises:
+        TypeError: if ``seeds`` is not a sequence (an int or a string included) or a seed is
+            not an integer.
+        ValueError: if it is empty or a seed is negative.
+    """
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, (Sequence, np.ndarray)):
+        raise TypeError(f"seeds must be a sequence of integers, got {_describe(seeds)}")
+    if len(seeds) == 0:
+        raise ValueError("seeds must hold at least one seed, got none")
+    return [check_int("seed", seed, 0) for seed in seeds]
 
 
 def check_real(
@@ -100,9 +117,11 @@ def check_discrete_env(env: gym.Env) -> tuple[int, int]:
     """Check that an env is tabular and return ``(n_states, n_actions)``.
 
     Raises:
-        TypeError: if the observation or action space is not ``gymnasium.spaces.Discrete``,
-            naming the wrapper that would make it so.
+        TypeError: if ``env`` is not a gymnasium env, or its observation or action space is
+            not ``gymnasium.spaces.Discrete`` (naming the wrapper that would make it so).
     """
+    if not isinstance(env, gym.Env):
+        raise TypeError(f"env must be a gymnasium.Env (gymnasium.make(...)), got {_describe(env)}")
     fixes = {
         "observation": "gymnasium.wrappers.DiscretizeObservation",
         "action": "gymnasium.wrappers.DiscretizeAction",

@@ -26,7 +26,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from tabq import kernels
-from tabq.checks import check_discrete_env, check_int, check_q_table
+from tabq.checks import check_discrete_env, check_int, check_q_table, check_seeds
 from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
@@ -229,9 +229,7 @@ def train_runs(
     """
     if not isinstance(config, QLearningConfig):
         raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
-    seeds = [check_int("seed", seed, 0) for seed in seeds]
-    if not seeds:
-        raise ValueError("train_runs needs at least one seed, got none")
+    seeds = check_seeds(seeds)
     n_envs = check_int("n_envs", n_envs, 1, 100_000)
     model = env_model(env_config)
     n_runs, n_steps = len(seeds), config.n_steps
@@ -416,7 +414,7 @@ class BlogTestRuns:
 
     def __init__(self, env_config: EnvConfig, n_steps: int, seeds: Sequence[int]):
         self.n_steps = check_int("n_steps", n_steps, 1, MAX_EVALUATION_EPISODES)
-        seeds = [check_int("seed", seed, 0) for seed in seeds]
+        seeds = check_seeds(seeds)
         self._model = env_model(env_config)
         n_runs, n_real = len(seeds), kernels.PENDULUM_STATE_SIZE
         # each run's test env, at [r, 0]: its generators and state

@@ -118,6 +118,8 @@ def bootstrap_ci(
     values = np.asarray(values, dtype=float)
     if values.ndim < 1 or len(values) < 2:
         raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {len(values)}")
+    if not np.all(np.isfinite(values)):
+        raise ValueError("a bootstrap over seeds needs finite values, got NaN or infinite ones")
     rng = np.random.default_rng(seed)
     n_seeds = len(values)
     resampled = rng.integers(n_seeds, size=(n_resamples, n_seeds))

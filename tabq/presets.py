@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 
 from tabq import engine
+from tabq.checks import check_fields, check_int, check_seeds
 from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.engine import RunsResult
 from tabq.envs import EnvConfig
@@ -200,7 +201,15 @@ def get_preset(name: str) -> Preset:
 def with_learning(preset: Preset, **changes) -> Preset:
     """The same preset with some learning fields replaced (a new, checked :class:`Preset`),
     such as another step budget or update rule: ``with_learning(preset, n_steps=5_000)``."""
+    _check_preset(preset)
+    check_fields(QLearningConfig, changes, "the learning config")
     return dataclasses.replace(preset, learning=dataclasses.replace(preset.learning, **changes))
+
+
+def _check_preset(preset) -> None:
+    if not isinstance(preset, Preset):
+        hint = f" (tabq.get_preset({preset!r}) gives one)" if isinstance(preset, str) else ""
+        raise TypeError(f"preset must be a tabq.Preset{hint}, got {type(preset).__name__}")
 
 
 def train_preset(
@@ -212,6 +221,8 @@ def train_preset(
     The periodic test runs on its own instance of the env, seeded ``TEST_SEED + seed``:
     apart from training and from the held-out evaluation.
     """
+    _check_preset(preset)
+    seed = check_int("seed", seed, 0)
     if preset.engine == "compiled":
         return train_runs(preset, [seed], n_steps, progress).run(0)
     test = _single(make_test(preset.test, preset.env, [seed]))
@@ -234,11 +245,10 @@ def train_runs(
     ``changes`` replace fields of the preset's learning config (``alpha=0.05``, ...), for
     experiments that vary one thing at a time.
     """
-    seeds = list(seeds)
-    if not seeds:
-        raise ValueError("train_runs needs at least one seed, got none")
+    _check_preset(preset)
+    seeds = check_seeds(seeds)
     test = make_test(preset.test, preset.env, seeds)
-    learning = dataclasses.replace(_learning(preset, n_steps), **changes)
+    learning = _learning(with_learning(preset, **changes), n_steps)
     return engine.train_runs(
         preset.env, learning, seeds=seeds, n_envs=preset.n_envs, callback=test, progress=progress
     )

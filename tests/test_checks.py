@@ -12,6 +12,7 @@ from tabq.evaluation import BlogTest, bootstrap_ci, greedy_returns
 from tabq.learner import q_learning
 from tabq.planning import tabular_model, value_iteration
 from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
 from tabq.wrappers import gaussian_kernel_torques
 
@@ -100,6 +101,46 @@ def frozen_lake():
             lambda: q_learning(frozen_lake(), QLearningConfig(n_steps=10), seed=None),
             TypeError,
             "seed must be an integer, got NoneType",
+        ),
+        (
+            lambda: q_learning("FrozenLake-v1", QLearningConfig(n_steps=10), seed=0),
+            TypeError,
+            r"env must be a gymnasium.Env \(gymnasium.make\(...\)\), got str 'FrozenLake-v1'",
+        ),
+        (
+            lambda: train_runs(get_preset("frozenlake"), 5, progress=False),
+            TypeError,
+            "seeds must be a sequence of integers, got int 5",
+        ),
+        (
+            lambda: train_runs(get_preset("frozenlake"), "01", progress=False),
+            TypeError,
+            "seeds must be a sequence of integers, got str '01'",
+        ),
+        (
+            lambda: train_runs(get_preset("frozenlake"), [], progress=False),
+            ValueError,
+            "seeds must hold at least one seed, got none",
+        ),
+        (
+            lambda: train_runs("frozenlake", [0], progress=False),
+            TypeError,
+            r"preset must be a tabq.Preset \(tabq.get_preset\('frozenlake'\) gives one\), got str",
+        ),
+        (
+            lambda: train_preset(get_preset("frozenlake"), seed="0", progress=False),
+            TypeError,
+            "seed must be an integer, got str '0'",
+        ),
+        (
+            lambda: train_runs(get_preset("frozenlake"), [0], progress=False, alhpa=0.2),
+            ValueError,
+            r"the learning config has unknown fields \['alhpa'\]; it takes alpha, gamma",
+        ),
+        (
+            lambda: bootstrap_ci(np.array([0.5, np.nan, 0.7])),
+            ValueError,
+            "a bootstrap over seeds needs finite values, got NaN or infinite ones",
         ),
     ],
 )
