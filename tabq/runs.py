@@ -108,19 +108,26 @@ def save_run(
     return write_atomically(path, buffer.getvalue())
 
 
-def _read_header(member) -> tuple[tuple[int, ...], bool, np.dtype]:
+def _read_header(member, name: str) -> tuple[tuple[int, ...], bool, np.dtype]:
+    """An npy member's (shape, fortran_order, dtype), parsed as literals (numpy's
+    ``ast.literal_eval``: a header is never evaluated as code)."""
     version = np.lib.format.read_magic(member)
-    if version == (1, 0):
-        return np.lib.format.read_array_header_1_0(member)
-    if version == (2, 0):
-        return np.lib.format.read_array_header_2_0(member)
-    raise ValueError(f"unsupported npy format version {version}")
+    readers = {
+        (1, 0): np.lib.format.read_array_header_1_0,
+        (2, 0): np.lib.format.read_array_header_2_0,
+    }
+    if version not in readers:
+        raise ValueError(f"unsupported npy format version {version}")
+    try:
+        return readers[version](member)
+    except (ValueError, SyntaxError):  # numpy's messages can hold an ast node's address
+        raise ValueError(f"{name} has a malformed npy header") from None
 
 
 def _read_array(archive: zipfile.ZipFile, name: str, check_header) -> np.ndarray:
     """Read one npy member, its header checked by ``check_header(shape, dtype)`` first."""
     with archive.open(name) as member:
-        shape, fortran_order, dtype = _read_header(member)
+        shape, fortran_order, dtype = _read_header(member, name)
         if dtype.hasobject:
             raise ValueError(f"{name} holds an object array; refusing to unpickle it")
         check_header(shape, dtype)

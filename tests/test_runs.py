@@ -329,3 +329,22 @@ def test_an_interrupted_write_leaves_the_old_file_intact_and_no_half_file(
         save_run(tmp_path / "new.npz", np.ones((16, 4)), preset, 0)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
+
+
+def test_an_npy_header_holding_code_is_refused_unevaluated(tmp_path, preset):
+    proof = tmp_path / "evaluated"
+    header = (
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (16, 4), "
+        f"'x': __import__('pathlib').Path({str(proof)!r}).touch()}}"
+    ).encode()
+    header += b" " * (-(len(header) + 11) % 64) + b"\n"
+    q_table = b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header + bytes(16 * 4 * 8)
+    path = tmp_path / "run.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        config = io.BytesIO()
+        np.lib.format.write_array(config, np.array(config_json(preset)))
+        archive.writestr("config.npy", config.getvalue())
+        archive.writestr("q_table.npy", q_table)
+    with pytest.raises(ValueError, match="q_table.npy has a malformed npy header$"):
+        load_run(path)
+    assert not proof.exists()
