@@ -3,7 +3,7 @@
     python -m tabq presets
     python -m tabq train PRESET [--seed N] [--steps N] [--rule RULE] [--out RUN.npz]
     python -m tabq evaluate RUN.npz [--episodes N] [--seed N]
-    python -m tabq record RUN.npz --gif PATH [--episodes N]
+    python -m tabq record RUN.npz --gif PATH [--episodes N] [--seed N] [--downsample N]
 
 Errors print one line (no traceback) and exit with status 2; Ctrl-C or SIGTERM prints
 one line, writes nothing, and exits with status 130.
@@ -64,6 +64,7 @@ def _integer(low: int, high: int, what: str):
 _steps = _integer(1, MAX_STEPS, "a positive integer")
 _episodes = _integer(1, MAX_EVALUATION_EPISODES, "a positive integer")
 _gif_episodes = _integer(1, 1_000, "a positive integer")
+_downsample = _integer(1, 16, "a positive integer")
 _seed = _integer(0, MAX_SEED, "a non-negative integer")
 
 
@@ -120,6 +121,12 @@ def _parser() -> argparse.ArgumentParser:
         default=EVALUATION_SEED,
         help=f"first episode's seed (default {EVALUATION_SEED})",
     )
+    record.add_argument(
+        "--downsample",
+        type=_downsample,
+        default=1,
+        help="keep every N-th pixel in each direction (default 1; 2 quarters the GIF)",
+    )
     return parser
 
 
@@ -169,7 +176,12 @@ def _record(args: argparse.Namespace) -> None:
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     run = load_run(args.run)
     n_frames = record_gif(
-        run.make_env(render_mode="rgb_array"), run.q_table, args.gif, args.episodes, args.seed
+        run.make_env(render_mode="rgb_array"),
+        run.q_table,
+        args.gif,
+        args.episodes,
+        args.seed,
+        downsample=args.downsample,
     )
     print(f"wrote {args.gif}: {args.episodes} episodes, {n_frames} frames")
 

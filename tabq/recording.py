@@ -8,15 +8,16 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 
-from tabq.checks import check_int, check_real
+from tabq.checks import check_discrete_env, check_int, check_q_table, check_real
 from tabq.evaluation import EVALUATION_SEED, greedy_episode
 from tabq.files import write_atomically
 from tabq.wrappers import time_limit
 
-__all__ = ["MAX_FRAMES", "record_frames", "record_gif", "write_gif"]
+__all__ = ["MAX_RECORDING_BYTES", "record_frames", "record_gif", "write_gif"]
 
-MAX_FRAMES = 20_000
-"""The most frames one recording may render (about 1 GB of 400x400 RGB frames)."""
+MAX_RECORDING_BYTES = 2**30
+"""The most bytes of frames one recording may hold, 1 GiB (7 Pendulum episodes of 201 frames
+of 500 x 500 x 3 bytes); encoding them as a GIF takes about four times that at its peak."""
 
 
 def record_frames(
@@ -30,31 +31,42 @@ def record_frames(
     keeping every ``downsample``-th pixel in each direction (2 quarters the file).
 
     Raises:
+        TypeError, ValueError: if ``q_table`` does not fit the env (see
+            :func:`tabq.checks.check_q_table`).
         ValueError: if the env does not render ``rgb_array`` frames, has no time limit,
-            ``n_episodes < 1``, or the episodes could take more than :data:`MAX_FRAMES`.
+            ``n_episodes < 1``, or the episodes' frames (downsampled) could take more than
+            :data:`MAX_RECORDING_BYTES`; checked on the first frame, before any step.
     """
     if env.render_mode != "rgb_array":
         raise ValueError(
             f'recording needs an env made with render_mode="rgb_array", got {env.render_mode!r}'
         )
+    check_q_table(q_table, check_discrete_env(env))
     n_episodes = check_int("n_episodes", n_episodes, 1)
     downsample = check_int("downsample", downsample, 1)
     limit = time_limit(env)
     if limit is None:
         raise ValueError("recording needs an env with a time limit: an episode must end")
-    if n_episodes * (limit + 1) > MAX_FRAMES:
+    obs, _ = env.reset(seed=seed)
+    frame = env.render()[::downsample, ::downsample]
+    episode_bytes = (limit + 1) * frame.nbytes
+    if n_episodes * episode_bytes > MAX_RECORDING_BYTES:
         raise ValueError(
             f"{n_episodes} episodes of up to {limit} steps could take {n_episodes * (limit + 1):,} "
-            f"frames, more than {MAX_FRAMES:,}; record fewer episodes"
+            f"frames of {frame.shape}, {n_episodes * episode_bytes / 2**20:,.0f} MiB, more than "
+            f"{MAX_RECORDING_BYTES / 2**20:,.0f} MiB; record at most "
+            f"{MAX_RECORDING_BYTES // episode_bytes} episodes, or downsample"
         )
     rng = np.random.default_rng(seed)
     frames: list[np.ndarray] = []
-    obs, _ = env.reset(seed=seed)
     for episode in range(n_episodes):
         if episode > 0:
             obs, _ = env.reset()
-        greedy_episode(env, q_table, obs, rng, frames)
-    return [frame[::downsample, ::downsample] for frame in frames]
+        episode_frames: list[np.ndarray] = []
+        greedy_episode(env, q_table, obs, rng, episode_frames)
+        # copies, so that the full-size frames are freed episode by episode
+        frames += [np.ascontiguousarray(f[::downsample, ::downsample]) for f in episode_frames]
+    return frames
 
 
 def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: float = 100) -> Path:

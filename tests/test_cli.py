@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import imageio.v3 as iio
 import numpy as np
 import pytest
 
@@ -60,7 +61,10 @@ def test_train_evaluate_record_end_to_end(tmp_path):
 
     recorded = tabq("record", run_path, "--gif", gif_path, "--episodes", 1)
     assert recorded.returncode == 0, recorded.stderr
-    assert gif_path.stat().st_size > 0
+    assert iio.imread(gif_path, index=None).shape[1:3] == (256, 256)  # FrozenLake's render
+    halved = tabq("record", run_path, "--gif", gif_path, "--episodes", 1, "--downsample", 2)
+    assert halved.returncode == 0, halved.stderr
+    assert iio.imread(gif_path, index=None).shape[1:3] == (128, 128)
 
 
 def test_rule_trains_the_preset_with_another_update_rule(tmp_path):
@@ -208,8 +212,8 @@ def test_a_recording_with_too_many_frames_is_refused(tmp_path, capsys):
     status, lines = run_main(capsys, "record", path, "--gif", tmp_path / "a.gif", "--episodes", 500)
     assert status == 2
     assert lines == [
-        "error: 500 episodes of up to 200 steps could take 100,500 frames, more than 20,000; "
-        "record fewer episodes"
+        "error: 500 episodes of up to 200 steps could take 100,500 frames of (500, 500, 3), "
+        "71,883 MiB, more than 1,024 MiB; record at most 7 episodes, or downsample"
     ]
     assert not (tmp_path / "a.gif").exists()
 

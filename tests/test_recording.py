@@ -5,6 +5,7 @@ import pytest
 from PIL import Image
 
 from tabq.planning import tabular_model, value_iteration
+from tabq.presets import get_preset
 from tabq.recording import record_frames, record_gif, write_gif
 
 
@@ -44,3 +45,33 @@ def test_write_gif_leaves_no_temporary_file(tmp_path):
 def test_write_gif_refuses_no_frames(tmp_path):
     with pytest.raises(ValueError, match="no frames"):
         write_gif([], tmp_path / "a.gif")
+
+
+def test_a_recording_larger_than_the_bound_is_refused_before_any_step():
+    # Pendulum's frames are 500 x 500 x 3 bytes; 8 episodes of 201 of them are 1,206 MB
+    env = get_preset("pendulum").env.make(render_mode="rgb_array")
+    q_table = np.zeros((91 * 81, 7))
+    message = (
+        r"8 episodes of up to 200 steps could take 1,608 frames of \(500, 500, 3\), 1,150 MiB, "
+        r"more than 1,024 MiB; record at most 7 episodes, or downsample"
+    )
+    with pytest.raises(ValueError, match=message):
+        record_frames(env, q_table, n_episodes=8)
+    assert env.unwrapped.last_u is None  # not stepped
+
+
+def test_downsampled_frames_hold_no_full_size_frame():
+    env = gym.make("FrozenLake-v1", is_slippery=False, render_mode="rgb_array")
+    q_table = value_iteration(tabular_model(env), 0.99)
+    full = record_frames(env, q_table, n_episodes=1)
+    halves = record_frames(env, q_table, n_episodes=1, downsample=2)
+    assert all(half.base is None for half in halves)
+    np.testing.assert_array_equal(np.stack(halves), np.stack(full)[:, ::2, ::2])
+
+
+def test_a_q_table_that_does_not_fit_the_env_is_refused():
+    env = gym.make("FrozenLake-v1", render_mode="rgb_array")
+    with pytest.raises(
+        ValueError, match=r"Q-table must have shape \(16, 4\) for this env, got \(3, 4\)"
+    ):
+        record_frames(env, np.zeros((3, 4)))
