@@ -24,6 +24,7 @@ import numpy as np
 
 __all__ = [
     "check_bool",
+    "check_callback",
     "check_discrete_env",
     "check_fields",
     "check_int",
@@ -111,6 +112,16 @@ def check_bool(name: str, value) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name} must be true or false, got {_describe(value)}")
     return bool(value)
+
+
+def check_callback(callback) -> None:
+    """Check that ``callback`` is None or can be called.
+
+    Raises:
+        TypeError: if it is neither.
+    """
+    if callback is not None and not callable(callback):
+        raise TypeError(f"callback must be callable or None, got {_describe(callback)}")
 
 
 def check_discrete_env(env: gym.Env) -> tuple[int, int]:

@@ -26,7 +26,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from tabq import kernels
-from tabq.checks import check_discrete_env, check_int, check_q_table, check_seeds
+from tabq.checks import check_callback, check_discrete_env, check_int, check_q_table, check_seeds
 from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
@@ -90,9 +90,15 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
     (its transition table, its constants, its wrappers), so that both agree by construction.
 
     Raises:
+        TypeError: if ``env_config`` is not an :class:`EnvConfig`.
         ValueError: for a Taxi with a fickle passenger (its extra random draws are not
             compiled).
     """
+    if not isinstance(env_config, EnvConfig):
+        raise TypeError(
+            "the compiled engine takes an env recipe, tabq.EnvConfig (a preset's .env), "
+            f"got {type(env_config).__name__}"
+        )
     env = env_config.make()
     n_states, n_actions = check_discrete_env(env)
     common = {
@@ -231,6 +237,7 @@ def train_runs(
         raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
     seeds = check_seeds(seeds)
     n_envs = check_int("n_envs", n_envs, 1, 100_000)
+    check_callback(callback)
     model = env_model(env_config)
     n_runs, n_steps = len(seeds), config.n_steps
 

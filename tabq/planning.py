@@ -150,6 +150,13 @@ def tabular_model(env: gym.Env) -> TabularModel:
     )
 
 
+def _check_model(model) -> None:
+    if not isinstance(model, TabularModel):
+        raise TypeError(
+            f"model must be a TabularModel (tabq.tabular_model(env)), got {type(model).__name__}"
+        )
+
+
 def bellman_backup(model: TabularModel, values: np.ndarray, gamma: float) -> np.ndarray:
     """One backup: ``Q(s, a) = r(s, a) + gamma * sum_s' continue_prob(s, a, s') V(s')``.
 
@@ -182,6 +189,7 @@ def value_iteration(
     Returns:
         The Q-table, shape (n_states, n_actions).
     """
+    _check_model(model)
     check_real("gamma", gamma, 0.0, 1.0)
     if horizon is not None:
         check_int("horizon", horizon, 1)
@@ -206,6 +214,7 @@ def optimal_return(model: TabularModel, gamma: float = 1.0) -> float:
     >>> round(optimal_return(tabular_model(gym.make("FrozenLake-v1"))), 4)
     0.7442
     """
+    _check_model(model)
     q_table = value_iteration(model, gamma, horizon=model.horizon)
     return float(model.initial_distribution @ q_table.max(axis=1))
 
@@ -275,6 +284,9 @@ def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float =
     Raises:
         ValueError: if the Q-table's shape does not match the model, or it holds NaN.
     """
+    _check_model(model)
+    if not isinstance(q_table, np.ndarray):
+        raise TypeError(f"a Q-table must be a numpy array, got {type(q_table).__name__}")
     expected_shape = (model.n_states, model.n_actions)
     if q_table.shape[-2:] != expected_shape:
         raise ValueError(f"Q-table must have shape {expected_shape}, got {q_table.shape}")
@@ -296,6 +308,7 @@ def time_bucket_greedy_return(
 
     Works on one table (n_states * n_buckets, n_actions) or a stack of them.
     """
+    _check_model(model)
     if model.horizon is None:
         raise ValueError("a time-aware policy needs a model with a time limit")
     check_int("n_buckets", n_buckets, 1, model.horizon)

@@ -7,10 +7,17 @@ import pytest
 from tabq.checks import check_bool, check_int, check_real
 from tabq.config import QLearningConfig
 from tabq.engine import EpisodeTest, held_out_returns
+from tabq.engine import train_runs as train_runs_on_engine
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, bootstrap_ci, greedy_returns
 from tabq.learner import q_learning
-from tabq.planning import tabular_model, value_iteration
+from tabq.planning import (
+    exact_greedy_return,
+    optimal_return,
+    tabular_model,
+    time_bucket_greedy_return,
+    value_iteration,
+)
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
@@ -141,6 +148,48 @@ def frozen_lake():
             lambda: bootstrap_ci(np.array([0.5, np.nan, 0.7])),
             ValueError,
             "a bootstrap over seeds needs finite values, got NaN or infinite ones",
+        ),
+        (
+            lambda: train_runs_on_engine("FrozenLake-v1", QLearningConfig(n_steps=10), seeds=[0]),
+            TypeError,
+            r"the compiled engine takes an env recipe, tabq.EnvConfig \(a preset's .env\), got str",
+        ),
+        (
+            lambda: held_out_returns(frozen_lake(), np.zeros((16, 4))),
+            TypeError,
+            "the compiled engine takes an env recipe, tabq.EnvConfig .* got TimeLimit",
+        ),
+        (
+            lambda: train_runs_on_engine(
+                EnvConfig("FrozenLake-v1"), QLearningConfig(n_steps=10), seeds=[0], callback="x"
+            ),
+            TypeError,
+            "callback must be callable or None, got str 'x'",
+        ),
+        (
+            lambda: q_learning(frozen_lake(), QLearningConfig(n_steps=10), seed=0, callback=0.5),
+            TypeError,
+            "callback must be callable or None, got float 0.5",
+        ),
+        (
+            lambda: value_iteration(frozen_lake(), 0.9),
+            TypeError,
+            r"model must be a TabularModel \(tabq.tabular_model\(env\)\), got TimeLimit",
+        ),
+        (
+            lambda: optimal_return(None),
+            TypeError,
+            "model must be a TabularModel .*, got NoneType",
+        ),
+        (
+            lambda: exact_greedy_return(tabular_model(frozen_lake()), [[0.0] * 4] * 16),
+            TypeError,
+            "a Q-table must be a numpy array, got list",
+        ),
+        (
+            lambda: time_bucket_greedy_return("model", np.zeros((64, 4)), 4),
+            TypeError,
+            "model must be a TabularModel .*, got str",
         ),
     ],
 )
