@@ -116,8 +116,18 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
         Integer indices in ``[0, bins.n_states)``, shape ``obs.shape[:-1]``.
 
     Raises:
-        ValueError: if an observation holds NaN (it has no bin; it is not bin 0).
+        TypeError: if ``bins`` is not a :class:`BoxBins`.
+        ValueError: if an observation is not of the box's dimension, or holds NaN (it has
+            no bin; it is not bin 0).
     """
+    if not isinstance(bins, BoxBins):
+        raise TypeError(f"bins must be a tabq.BoxBins, got {type(bins).__name__}")
+    obs = np.asarray(obs)
+    if obs.ndim == 0 or obs.shape[-1] != bins.low.size:
+        raise ValueError(
+            f"expected an observation of shape ({bins.low.size},) or a batch of them, "
+            f"got shape {obs.shape}"
+        )
     # clip into the box first (no overflow for huge values), then the upper bound itself
     # into the last bin
     index = np.floor((np.clip(obs, bins.low, bins.high) - bins.low) * bins._scale)
@@ -191,8 +201,13 @@ def angle_features(obs: np.ndarray) -> np.ndarray:
         theta = atan2(sin theta, cos theta)  in [-pi, pi]
 
     Works on one observation (3,) and on a batch (..., 3).
+
+    Raises:
+        ValueError: if the last axis does not hold the three of them.
     """
     obs = np.asarray(obs)
+    if obs.ndim == 0 or obs.shape[-1] != 3:
+        raise ValueError(f"expected (cos, sin, velocity) on the last axis, got shape {obs.shape}")
     features = np.empty((*obs.shape[:-1], 2), dtype=np.float32)
     features[..., 0] = np.arctan2(obs[..., 1], obs[..., 0])
     features[..., 1] = obs[..., 2]

@@ -21,7 +21,7 @@ from tabq.planning import (
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
-from tabq.wrappers import gaussian_kernel_torques
+from tabq.wrappers import BoxBins, angle_features, bin_indices, gaussian_kernel_torques
 
 
 @pytest.mark.parametrize("value", [3, np.int64(3), np.uint8(3)])
@@ -190,6 +190,21 @@ def frozen_lake():
             lambda: time_bucket_greedy_return("model", np.zeros((64, 4)), 4),
             TypeError,
             "model must be a TabularModel .*, got str",
+        ),
+        (
+            lambda: bin_indices(np.array([0.5]), (4,)),
+            TypeError,
+            "bins must be a tabq.BoxBins, got tuple",
+        ),
+        (
+            lambda: bin_indices(np.zeros((5, 2)), BoxBins([-1, -1, -8], [1, 1, 8], 10)),
+            ValueError,
+            r"expected an observation of shape \(3,\) or a batch of them, got shape \(5, 2\)",
+        ),
+        (
+            lambda: angle_features(np.array([1.0, 0.0])),
+            ValueError,
+            r"expected \(cos, sin, velocity\) on the last axis, got shape \(2,\)",
         ),
     ],
 )
