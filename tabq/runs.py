@@ -22,6 +22,7 @@ import io
 import json
 import math
 import zipfile
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -150,7 +151,8 @@ def _object_without_duplicate_keys(pairs: list[tuple[str, object]]) -> dict:
     """A JSON object as a dict, refusing a key given twice (json keeps the last silently)."""
     config = dict(pairs)
     if len(config) != len(pairs):
-        duplicates = sorted({key for key, _ in pairs if sum(k == key for k, _ in pairs) > 1})
+        counts = Counter(key for key, _ in pairs)  # linear: a 64 KB config may hold 10,000 keys
+        duplicates = sorted(key for key, count in counts.items() if count > 1)
         raise ValueError(f"a key is given twice: {', '.join(duplicates)[:80]}")
     return config
 
