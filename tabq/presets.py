@@ -245,10 +245,9 @@ def train_runs(
     ``changes`` replace fields of the preset's learning config (``alpha=0.05``, ...), for
     experiments that vary one thing at a time.
     """
-    _check_preset(preset)
+    learning = _learning(with_learning(preset, **changes), n_steps)  # checks preset, changes
     seeds = check_seeds(seeds)
     test = make_test(preset.test, preset.env, seeds)
-    learning = _learning(with_learning(preset, **changes), n_steps)
     return engine.train_runs(
         preset.env, learning, seeds=seeds, n_envs=preset.n_envs, callback=test, progress=progress
     )
