@@ -113,22 +113,22 @@ PRESETS: dict[str, Preset] = {
         ),
         Preset(
             name="pendulum",
-            description="Pendulum-v1 tuned: angle/velocity in 91x81 bins, 7 kernel torques, "
-            "alpha 0.2 falling linearly to 0.01 at the last step, gamma 0.99, epsilon "
-            "x0.99999995 a step to 0.05, 80M steps, bootstrapping on truncation, the final "
-            "table kept (no checkpoint test)",
+            description="Pendulum-v1 tuned: angle/velocity in 91x81 bins, 3 kernel torques "
+            "(-2, 0, 2), alpha 0.8 falling linearly to 0.01 at the last step, gamma 0.99, "
+            "epsilon x0.9999996 a step to 0.05, 10M steps, bootstrapping on truncation, the "
+            "final table kept (no checkpoint test)",
             env=EnvConfig(
                 "Pendulum-v1",
                 angle_features=True,
                 bins=(91, 81),
-                actions=tuple(gaussian_kernel_torques(7, sigma=0.5).round(6).tolist()),
+                actions=tuple(gaussian_kernel_torques(3, sigma=0.5).round(6).tolist()),
             ),
             learning=QLearningConfig(
-                alpha=LinearDecay(0.2, 0.01, 80_000_000),
+                alpha=LinearDecay(0.8, 0.01, 10_000_000),
                 gamma=0.99,
-                n_steps=80_000_000,
-                epsilon=ExponentialDecay(1.0, 0.99999995, 0.05),
-                callback_freq=8_000_000,
+                n_steps=10_000_000,
+                epsilon=ExponentialDecay(1.0, 0.9999996, 0.05),
+                callback_freq=1_000_000,
             ),
             test=CheckpointTest(None),
             engine="compiled",

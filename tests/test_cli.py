@@ -136,7 +136,7 @@ def test_train_pendulum_on_the_compiled_engine_end_to_end(tmp_path):
     assert "greedy return over 5 episodes" in trained.stdout
     assert "success rate" not in trained.stdout  # Pendulum has no notion of success
     run = load_run(run_path)
-    assert run.q_table.shape == (91 * 81, 7)
+    assert run.q_table.shape == (91 * 81, 3)
     assert run.make_env().observation_space.n == 91 * 81
 
 

@@ -50,7 +50,7 @@ def test_write_gif_refuses_no_frames(tmp_path):
 def test_a_recording_larger_than_the_bound_is_refused_before_any_step():
     # Pendulum's frames are 500 x 500 x 3 bytes; 8 episodes of 201 of them are 1,206 MB
     env = get_preset("pendulum").env.make(render_mode="rgb_array")
-    q_table = np.zeros((91 * 81, 7))
+    q_table = np.zeros((env.observation_space.n, env.action_space.n))
     message = (
         r"8 episodes of up to 200 steps could take 1,608 frames of \(500, 500, 3\), 1,150 MiB, "
         r"more than 1,024 MiB; record at most 7 episodes, or downsample"
