@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import gymnasium as gym
+import numba
 import numpy as np
 
 from tabq.checks import check_int, check_real
@@ -195,21 +196,37 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return int(bin_indices(observation, self.box_bins))
 
 
+@numba.njit(cache=True)
+def _atan2f(y, x):
+    """The C library's float32 ``atan2(y, x)``, element by element, on every CPU.
+
+    Not numpy's ``np.arctan2``: numpy picks its float32 implementation by the CPU (on a
+    machine with AVX-512, SVML's, which differs from the C library's in the last bit of
+    about 40% of Pendulum's angles), so the same seed would put a few steps in another bin,
+    and train another table, on two machines; and the compiled engine, which calls the C
+    library's, would part from the tutorial's loop on one of them.
+    """
+    return np.arctan2(y, x)
+
+
 def angle_features(obs: np.ndarray) -> np.ndarray:
     """Pendulum's (cos theta, sin theta, theta_dot) as (theta, theta_dot)::
 
         theta = atan2(sin theta, cos theta)  in [-pi, pi]
+
+    by :func:`_atan2f`, the C library's float32 atan2, the one the compiled engine calls.
 
     Works on one observation (3,) and on a batch (..., 3).
 
     Raises:
         ValueError: if the last axis does not hold the three of them.
     """
-    obs = np.asarray(obs)
+    obs = np.asarray(obs, dtype=np.float32)
     if obs.ndim == 0 or obs.shape[-1] != 3:
         raise ValueError(f"expected (cos, sin, velocity) on the last axis, got shape {obs.shape}")
     features = np.empty((*obs.shape[:-1], 2), dtype=np.float32)
-    features[..., 0] = np.arctan2(obs[..., 1], obs[..., 0])
+    flat = obs.reshape(-1, 3)
+    features[..., 0] = _atan2f(flat[:, 1], flat[:, 0]).reshape(obs.shape[:-1])
     features[..., 1] = obs[..., 2]
     return features
 

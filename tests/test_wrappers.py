@@ -1,3 +1,6 @@
+import ctypes
+import ctypes.util
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -175,6 +178,17 @@ def test_angle_features_recover_the_angle(theta):
     assert features.dtype == np.float32
     np.testing.assert_allclose(features, [theta, 2.5], atol=1e-6)
     np.testing.assert_array_equal(angle_features(np.stack([obs, obs])), [features, features])
+
+
+def test_angle_features_take_the_c_librarys_atan2f_not_numpys():
+    # numpy's float32 arctan2 depends on the CPU (SVML's on AVX-512 machines); libm's does not
+    libm_atan2f = ctypes.CDLL(ctypes.util.find_library("m")).atan2f
+    libm_atan2f.argtypes, libm_atan2f.restype = [ctypes.c_float] * 2, ctypes.c_float
+    thetas = np.random.default_rng(0).uniform(-np.pi, np.pi, 10_000)
+    obs = np.stack([np.cos(thetas), np.sin(thetas), thetas], axis=1).astype(np.float32)
+    expected = [np.float32(libm_atan2f(sin, cos)) for cos, sin, _ in obs]
+    np.testing.assert_array_equal(angle_features(obs)[:, 0], expected)
+    assert [angle_features(o)[0] for o in obs[:100]] == expected[:100]
 
 
 def test_angle_features_need_pendulums_observation():
