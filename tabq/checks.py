@@ -124,6 +124,17 @@ def check_callback(callback) -> None:
         raise TypeError(f"callback must be callable or None, got {_describe(callback)}")
 
 
+def check_env(env) -> gym.Env:
+    """Check that ``env`` is a gymnasium env.
+
+    Raises:
+        TypeError: if it is not.
+    """
+    if not isinstance(env, gym.Env):
+        raise TypeError(f"env must be a gymnasium.Env (gymnasium.make(...)), got {_describe(env)}")
+    return env
+
+
 def check_discrete_env(env: gym.Env) -> tuple[int, int]:
     """Check that an env is tabular and return ``(n_states, n_actions)``.
 
@@ -131,8 +142,7 @@ def check_discrete_env(env: gym.Env) -> tuple[int, int]:
         TypeError: if ``env`` is not a gymnasium env, or its observation or action space is
             not ``gymnasium.spaces.Discrete`` (naming the wrapper that would make it so).
     """
-    if not isinstance(env, gym.Env):
-        raise TypeError(f"env must be a gymnasium.Env (gymnasium.make(...)), got {_describe(env)}")
+    check_env(env)
     fixes = {
         "observation": "gymnasium.wrappers.DiscretizeObservation",
         "action": "gymnasium.wrappers.DiscretizeAction",

@@ -110,7 +110,7 @@ def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay
     """The schedule a config file stores for ``name``, as ``{"kind": ..., fields}``."""
     schedule = dict(data)
     kind = schedule.pop("kind", None)
-    if kind not in SCHEDULES:
+    if not isinstance(kind, str) or kind not in SCHEDULES:  # (a JSON list is unhashable)
         raise ValueError(
             f"{name} kind must be one of {', '.join(SCHEDULES)}, got {str(kind)[:40]!r}"
         )

@@ -170,7 +170,9 @@ class BlogTest:
     """
 
     def __init__(self, env: gym.Env, n_steps: int = 1_000, seed: int = EVALUATION_SEED):
+        check_discrete_env(env)
         check_int("n_steps", n_steps, 1)
+        check_int("seed", seed, 0)
         self.env, self.n_steps, self.seed = env, n_steps, seed
         self._rng = np.random.default_rng(seed)
         self._obs = None
@@ -202,7 +204,7 @@ class ExactTest:
 
     def __init__(self, env: gym.Env, gamma: float = 1.0):
         self.model = tabular_model(env)
-        self.gamma = gamma
+        self.gamma = check_real("gamma", gamma, 0.0, 1.0)
 
     def __call__(self, q_table: np.ndarray) -> float:
         return exact_greedy_return(self.model, q_table, self.gamma)

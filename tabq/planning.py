@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from tabq.checks import check_int, check_real
+from tabq.checks import check_env, check_int, check_real
 from tabq.wrappers import time_bucket, time_limit
 
 __all__ = [
@@ -81,10 +81,11 @@ def transition_arrays(env: gym.Env) -> TransitionArrays:
     """Read ``env.unwrapped.P`` into :class:`TransitionArrays`, checking it on the way.
 
     Raises:
+        TypeError: if ``env`` is not a gymnasium env.
         ValueError: if the env has no ``P``, or some (state, action)'s outcome
             probabilities do not sum to 1.
     """
-    table = getattr(env.unwrapped, "P", None)
+    table = getattr(check_env(env).unwrapped, "P", None)
     if not isinstance(table, dict):
         raise ValueError(
             "this needs a toy-text env with a transition table env.unwrapped.P "

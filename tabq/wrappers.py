@@ -7,13 +7,14 @@ wrapper, so it sees exactly the bins the tutorial's loop sees.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import gymnasium as gym
 import numba
 import numpy as np
 
-from tabq.checks import check_int, check_real
+from tabq.checks import check_env, check_int, check_real
 
 __all__ = [
     "AngleFeatures",
@@ -95,9 +96,17 @@ class BoxBins:
                 f"bins must give one count per observation dimension ({n_dims}), "
                 f"got {len(bins_tuple)}: {bins_tuple}"
             )
+        with np.errstate(over="ignore", divide="ignore"):  # the check below says it instead
+            width = self.high - self.low
+            scale = np.array(bins_tuple, dtype=np.float64) / width
+        if not (np.all(np.isfinite(width)) and np.all(np.isfinite(scale))):
+            raise ValueError(
+                f"bins need a finite high - low and a finite bins / (high - low), got high - "
+                f"low = {width.tolist()} for bins {bins_tuple}"
+            )
         self.extra_top_bin = bool(extra_top_bin)
         self.bins = tuple(int(n) + self.extra_top_bin for n in bins_tuple)
-        self._scale = np.array(bins_tuple, dtype=np.float64) / (self.high - self.low)
+        self._scale = scale
         self._last = np.array(self.bins) - 1
         # flat = sum_d index_d * stride_d, the first dimension varying slowest
         self._strides = np.cumprod((self.bins[1:] + (1,))[::-1])[::-1].astype(np.int64)
@@ -185,7 +194,7 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         high=None,
         extra_top_bin: bool = False,
     ):
-        self.box_bins = _box_bins(env.observation_space, bins, low, high, extra_top_bin)
+        self.box_bins = _box_bins(check_env(env).observation_space, bins, low, high, extra_top_bin)
         gym.utils.RecordConstructorArgs.__init__(
             self, bins=bins, low=low, high=high, extra_top_bin=extra_top_bin
         )
@@ -255,7 +264,7 @@ class AngleFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env):
-        space = _angle_space(env.observation_space)
+        space = _angle_space(check_env(env).observation_space)
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.ObservationWrapper.__init__(self, env)
         self.observation_space = space
@@ -294,7 +303,7 @@ class DiscreteActions(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env, actions):
-        self.action_table = _action_table(env.action_space, actions)
+        self.action_table = _action_table(check_env(env).action_space, actions)
         gym.utils.RecordConstructorArgs.__init__(self, actions=self.action_table.tolist())
         gym.ActionWrapper.__init__(self, env)
         self.action_space = gym.spaces.Discrete(len(self.action_table))
@@ -325,7 +334,9 @@ def gaussian_kernel_torques(
     sigma = check_real("sigma", sigma, 0.0, low_open=True)
     amplitude = check_real("amplitude", amplitude)
     mu = check_real("mu", mu)
-    sampled = amplitude * np.exp(-0.5 * ((np.linspace(0.0, 1.0, n_torques // 2) - mu) / sigma) ** 2)
+    exponents = -0.5 * ((np.linspace(0.0, 1.0, n_torques // 2) - mu) / sigma) ** 2
+    # the C library's exp: numpy's np.exp depends on the CPU (as its arctan2, see _atan2f)
+    sampled = amplitude * np.array([math.exp(exponent) for exponent in exponents])
     middle = [0.0] if n_torques % 2 else []
     return np.sort(np.concatenate([-sampled, middle, sampled]))
 
@@ -361,7 +372,7 @@ class TimeBuckets(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env, n_buckets: int):
-        self.max_episode_steps = time_limit(env)
+        self.max_episode_steps = time_limit(check_env(env))
         _check_buckets(n_buckets, self.max_episode_steps)
         if not isinstance(env.observation_space, gym.spaces.Discrete):
             raise TypeError(

@@ -9,7 +9,7 @@ from tabq.config import QLearningConfig
 from tabq.engine import EpisodeTest, held_out_returns
 from tabq.engine import train_runs as train_runs_on_engine
 from tabq.envs import EnvConfig
-from tabq.evaluation import BlogTest, bootstrap_ci, greedy_returns
+from tabq.evaluation import BlogTest, ExactTest, bootstrap_ci, greedy_returns
 from tabq.learner import q_learning
 from tabq.planning import (
     exact_greedy_return,
@@ -21,7 +21,16 @@ from tabq.planning import (
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
-from tabq.wrappers import BoxBins, angle_features, bin_indices, gaussian_kernel_torques
+from tabq.wrappers import (
+    AngleFeatures,
+    BoxBins,
+    DiscreteActions,
+    DiscretizeBox,
+    TimeBuckets,
+    angle_features,
+    bin_indices,
+    gaussian_kernel_torques,
+)
 
 
 @pytest.mark.parametrize("value", [3, np.int64(3), np.uint8(3)])
@@ -200,6 +209,22 @@ def frozen_lake():
             lambda: bin_indices(np.zeros((5, 2)), BoxBins([-1, -1, -8], [1, 1, 8], 10)),
             ValueError,
             r"expected an observation of shape \(3,\) or a batch of them, got shape \(5, 2\)",
+        ),
+        (lambda: tabular_model(None), TypeError, r"env must be a gymnasium.Env .*, got NoneType"),
+        (lambda: DiscretizeBox(None, 10), TypeError, "env must be a gymnasium.Env"),
+        (lambda: DiscreteActions("Pendulum-v1", [0, 1]), TypeError, "env must be a gymnasium.Env"),
+        (lambda: AngleFeatures(None), TypeError, "env must be a gymnasium.Env"),
+        (lambda: TimeBuckets(None, 4), TypeError, "env must be a gymnasium.Env"),
+        (lambda: BlogTest(None), TypeError, "env must be a gymnasium.Env"),
+        (
+            lambda: BlogTest(frozen_lake(), seed=-1),
+            ValueError,
+            "seed must be an integer >= 0, got -1",
+        ),
+        (
+            lambda: ExactTest(frozen_lake(), gamma=5.0),
+            ValueError,
+            r"gamma must be a finite number in \[0.0, 1.0\], got 5.0",
         ),
         (
             lambda: angle_features(np.array([1.0, 0.0])),

@@ -303,6 +303,12 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
         ({"n_steps": True}, TypeError, "n_steps must be an integer, got bool"),
         ({"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}}, ValueError, "epsilon kind"),
         ({"epsilon": {"kind": "exponential", "n_steps": 3}}, ValueError, "unknown fields"),
+        (
+            {"epsilon": {"kind": ["linear"]}},
+            ValueError,
+            r"epsilon kind must be one of .*\['linear'\]",
+        ),
+        ({"alpha": {"kind": {}}}, ValueError, "alpha kind must be one of exponential, linear, got"),
         ({"gamma": float("nan")}, ValueError, "gamma must be a finite number"),
     ],
 )

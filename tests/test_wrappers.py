@@ -1,5 +1,6 @@
 import ctypes
 import ctypes.util
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -86,8 +87,19 @@ def test_bounds_can_be_overridden_per_dimension():
         ({"bins": (10, 10)}, ValueError, r"one count per observation dimension \(3\), got 2"),
         ({"bins": 2.5}, ValueError, "bins must be positive integers"),
         ({"bins": 10, "low": [None, None, -np.inf]}, ValueError, "finite bounds"),
+        (
+            {"bins": 10, "low": [-1e308] * 3, "high": [1e308] * 3},
+            ValueError,
+            r"bins need a finite high - low .*, got high - low = \[inf, inf, inf\]",
+        ),
+        (
+            {"bins": 10, "low": [0.0] * 3, "high": [5e-324] * 3},
+            ValueError,
+            r"and a finite bins / \(high - low\), got high - low = \[5e-324",
+        ),
     ],
 )
+@pytest.mark.filterwarnings("error")  # one clear error, no numpy warning on the way
 def test_bad_bins_and_bounds_are_refused(kwargs, error, message):
     with pytest.raises(error, match=message):
         DiscretizeBox(gym.make("Pendulum-v1"), **kwargs)
@@ -105,6 +117,15 @@ def test_infinite_bounds_need_an_override():
 def test_a_non_box_observation_space_is_refused():
     with pytest.raises(TypeError, match="binning needs a Box observation space, got Discrete"):
         DiscretizeBox(gym.make("FrozenLake-v1"), bins=4)
+
+
+@pytest.mark.parametrize("n_torques", [5, 9, 11, 17, 21])
+@pytest.mark.parametrize("sigma", [0.25, 0.4, 0.5, 1.0])
+def test_kernel_torques_take_the_c_librarys_exp_not_numpys(n_torques, sigma):
+    # numpy's exp depends on the CPU (SVML's on AVX-512 machines); math.exp does not
+    exponents = -0.5 * (np.linspace(0.0, 1.0, n_torques // 2) / sigma) ** 2
+    kernel = sorted(2.0 * math.exp(exponent) for exponent in exponents)
+    assert gaussian_kernel_torques(n_torques, sigma=sigma)[-len(kernel) :].tolist() == kernel
 
 
 def test_the_blogs_eleven_torques():
