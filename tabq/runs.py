@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import io
 import json
+import lzma
 import math
 import zipfile
+import zlib
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -218,6 +220,8 @@ def load_run(path: str | Path) -> Run:
     except (ValueError, TypeError) as error:
         raise type(error)(f"{path}: {error}") from None
     except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError, RuntimeError) as error:
+        raise ValueError(f"{path} is not a readable npz archive: {str(error)[:200]}") from None
+    except (zlib.error, lzma.LZMAError) as error:  # a damaged deflate or lzma member
         raise ValueError(f"{path} is not a readable npz archive: {error}") from None
     q_table = q_table.astype(np.float64)
     if not np.all(np.isfinite(q_table)):

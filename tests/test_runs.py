@@ -121,6 +121,22 @@ def test_members_that_are_not_npy_files_are_refused(tmp_path):
         load_run(path)
 
 
+@pytest.mark.parametrize("compression", [zipfile.ZIP_DEFLATED, zipfile.ZIP_BZIP2, zipfile.ZIP_LZMA])
+def test_a_damaged_compressed_run_file_is_refused(tmp_path, preset, compression):
+    # np.savez_compressed deflates; one flipped byte makes its stream undecodable
+    path = tmp_path / "run.npz"
+    config = io.BytesIO()
+    np.lib.format.write_array(config, np.array(config_json(preset)))
+    with zipfile.ZipFile(path, "w", compression) as archive:
+        archive.writestr("config.npy", config.getvalue())
+        archive.writestr("q_table.npy", b"")
+    damaged = bytearray(path.read_bytes())
+    damaged[damaged.find(b"config.npy") + 60] ^= 0xFF
+    path.write_bytes(damaged)
+    with pytest.raises(ValueError, match="run.npz is not a readable npz archive: .*(data|Corrupt)"):
+        load_run(path)
+
+
 def test_an_object_array_is_refused_and_never_unpickled(tmp_path, preset):
     class Boom:
         def __reduce__(self):
