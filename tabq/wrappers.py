@@ -65,7 +65,7 @@ class BoxBins:
 
     Raises:
         ValueError: if a bound is not finite, ``low >= high``, or the bins are not positive
-            integers matching the number of dimensions.
+            integers matching the number of dimensions, or their product passes int64.
     """
 
     def __init__(self, low, high, bins: int | Sequence[int], extra_top_bin: bool = False):
@@ -106,6 +106,11 @@ class BoxBins:
             )
         self.extra_top_bin = bool(extra_top_bin)
         self.bins = tuple(int(n) + self.extra_top_bin for n in bins_tuple)
+        if math.prod(self.bins) >= 2**63:  # Python ints: the true product, before int64 wraps
+            raise ValueError(
+                f"bins {self.bins} make {math.prod(self.bins):,} states, more than an int64 "
+                "can count"
+            )
         self._scale = scale
         self._last = np.array(self.bins) - 1
         # flat = sum_d index_d * stride_d, the first dimension varying slowest
@@ -113,7 +118,7 @@ class BoxBins:
 
     @property
     def n_states(self) -> int:
-        return int(np.prod(self.bins))
+        return math.prod(self.bins)
 
 
 def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:

@@ -88,6 +88,11 @@ def test_bounds_can_be_overridden_per_dimension():
         ({"bins": 2.5}, ValueError, "bins must be positive integers"),
         ({"bins": 10, "low": [None, None, -np.inf]}, ValueError, "finite bounds"),
         (
+            {"bins": 2**21},  # (2^21)^3 = 2^63 states: int64 strides and counts would wrap
+            ValueError,
+            r"bins \(2097152, 2097152, 2097152\) make 9,223,372,036,854,775,808 states, more",
+        ),
+        (
             {"bins": 10, "low": [-1e308] * 3, "high": [1e308] * 3},
             ValueError,
             r"bins need a finite high - low .*, got high - low = \[inf, inf, inf\]",
