@@ -219,10 +219,16 @@ def load_run(path: str | Path) -> Run:
             q_table = _read_array(archive, "q_table.npy", check_table_header)
     except (ValueError, TypeError) as error:
         raise type(error)(f"{path}: {error}") from None
-    except (zipfile.BadZipFile, OSError, EOFError, NotImplementedError, RuntimeError) as error:
+    except (
+        zipfile.BadZipFile,
+        OSError,
+        EOFError,
+        NotImplementedError,
+        RuntimeError,
+        zlib.error,  # a damaged deflate member (np.savez_compressed's)
+        lzma.LZMAError,
+    ) as error:
         raise ValueError(f"{path} is not a readable npz archive: {str(error)[:200]}") from None
-    except (zlib.error, lzma.LZMAError) as error:  # a damaged deflate or lzma member
-        raise ValueError(f"{path} is not a readable npz archive: {error}") from None
     q_table = q_table.astype(np.float64)
     if not np.all(np.isfinite(q_table)):
         raise ValueError(f"{path}: q_table holds NaN or infinite values")

@@ -106,10 +106,10 @@ class BoxBins:
             )
         self.extra_top_bin = bool(extra_top_bin)
         self.bins = tuple(int(n) + self.extra_top_bin for n in bins_tuple)
-        if math.prod(self.bins) >= 2**63:  # Python ints: the true product, before int64 wraps
+        n_states = math.prod(self.bins)  # Python ints: the true product, before int64 wraps
+        if n_states >= 2**63:
             raise ValueError(
-                f"bins {self.bins} make {math.prod(self.bins):,} states, more than an int64 "
-                "can count"
+                f"bins {self.bins} make {n_states:,} states, more than an int64 can count"
             )
         self._scale = scale
         self._last = np.array(self.bins) - 1
