@@ -12,6 +12,16 @@ def test_the_series_has_its_notebooks():
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[path.name for path in NOTEBOOKS])
+def test_each_notebook_opens_with_its_numbered_title_as_the_readme_links_it(path):
+    first_line = "".join(_cells(path)[0]["source"]).splitlines()[0]
+    title = re.fullmatch(r"# (\d\d) · (\w.*)", first_line)
+    assert title and title[1] == path.name[:2], f"{path.name} opens with {first_line!r}"
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    link = re.search(rf"\[{title[1]} · ([^]]+)\]\(notebooks/{re.escape(path.name)}\)", readme)
+    assert link and title[2].startswith(link[1]), f"README links {path.name} as {link}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[path.name for path in NOTEBOOKS])
 def test_notebooks_are_committed_without_outputs(path):
     dirty = [
         index
