@@ -1,8 +1,8 @@
 """The fast engine: notebook 01's loop, compiled, for many envs and many runs at once.
 
 :func:`train_runs` trains one Q-table per seed by exact Q-learning (see :mod:`tabq.kernels`
-for the loop and its random streams), in chunks of compiled steps; between chunks it runs
-the periodic greedy test, keeps each run's best table, and draws the progress bar.
+for the loop and its random streams), in chunks of compiled steps, a block of runs on each
+core; the blocks meet at each periodic greedy test, where it keeps each run's best table.
 :func:`held_out_returns` plays greedy episodes of many tables on many fresh episodes, compiled
 too. With one env per run both reproduce gymnasium's own env bit for bit (see the tests).
 
@@ -16,6 +16,7 @@ too. With one env per run both reproduce gymnasium's own env bit for bit (see th
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -69,18 +70,27 @@ def run_blocks(n_runs: int) -> list[tuple[int, int]]:
     return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
 
 
-def on_threads(n_items: int, call: Callable[[int, int, int], None]) -> None:
+def on_threads(
+    n_items: int, call: Callable[[int, int, int], None], stop: threading.Event | None = None
+) -> None:
     """``call(block, first, last)`` for each block of :func:`run_blocks` at once: block 0 in
     this thread, the others on threads of their own (the compiled calls hold no lock); returns
     when all are done, raising a block's error. One block needs no thread: a single run then
-    trains in the calling thread, where Ctrl-C lands."""
+    trains in the calling thread, where Ctrl-C lands. If block 0 fails (Ctrl-C, say), ``stop``
+    is set before the other blocks are waited for, so that a ``call`` that checks it between
+    its compiled calls ends early."""
     (first, last), *others = run_blocks(n_items)
     if not others:
         call(0, first, last)
         return
     with ThreadPoolExecutor(len(others)) as pool:
         jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(others, 1)]
-        call(0, first, last)
+        try:
+            call(0, first, last)
+        except BaseException:
+            if stop is not None:
+                stop.set()
+            raise
         for job in jobs:
             job.result()
 
@@ -280,28 +290,48 @@ def train_runs(
     test_steps, test_scores = [], []
 
     train_steps = kernels.TRAIN_STEPS[config.update_rule, kernels.env_kind(model)]
+    stop = threading.Event()  # set if the calling thread's block fails: the others end too
 
-    def train_block(_, first_run, last_run, first_step, length):
-        train_steps(
-            model, first_run, last_run, n_envs, padded_tables, padded_second, envs, run_rngs,
-            scratch, skips, first_step, length, alpha, config.gamma, epsilon, config.random_ties,
-            config.truncation_is_terminal, ended_returns, ended_lengths, ended_steps, n_ended,
-        )  # fmt: skip
+    def train_segment(block, first_run, last_run, start, end):
+        """Steps ``start .. end - 1`` of runs ``first_run .. last_run - 1``, chunk by chunk,
+        without waiting for the other blocks between chunks (they meet at ``end``, where the
+        test needs every table: a wait at every chunk cost 8% of two runs' speed); block 0,
+        in the calling thread, draws the bar."""
+        step = start
+        while step < end and not stop.is_set():
+            length = min(chunk, end - step)
+            train_steps(
+                model, first_run, last_run, n_envs, padded_tables, padded_second, envs,
+                run_rngs, scratch, skips, step, length, alpha, config.gamma, epsilon,
+                config.random_ties, config.truncation_is_terminal, ended_returns,
+                ended_lengths, ended_steps, n_ended,
+            )  # fmt: skip
+            for run in range(first_run, last_run):
+                buffers = (ended_returns, ended_lengths, ended_steps)
+                for kept, buffer in zip(ended[run], buffers, strict=True):
+                    kept.append(buffer[run, : n_ended[run]].copy())
+                n_ended[run] = 0
+            step += length
+            if block == 0:
+                show_progress(bar, step, length)
+
+    def show_progress(bar, step, length):
+        bar.update(length)
+        if progress:
+            bar.set_postfix(
+                epsilon=config.epsilon(step),
+                best_test=np.max(best_scores) if test_scores else np.nan,
+                refresh=False,
+            )
 
     step = 0
     with tqdm(
         total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
     ) as bar:
         while step < n_steps:
-            next_test = (step // config.callback_freq + 1) * config.callback_freq
-            length = min(chunk, n_steps - step, next_test - step)
-            on_threads(n_runs, partial(train_block, first_step=step, length=length))
-            for run, (returns, lengths, end_steps) in enumerate(ended):
-                returns.append(ended_returns[run, : n_ended[run]].copy())
-                lengths.append(ended_lengths[run, : n_ended[run]].copy())
-                end_steps.append(ended_steps[run, : n_ended[run]].copy())
-            n_ended[:] = 0
-            step += length
+            end = min(n_steps, (step // config.callback_freq + 1) * config.callback_freq)
+            on_threads(n_runs, partial(train_segment, start=step, end=end), stop)
+            step = end
             if callback is not None and step % config.callback_freq == 0:
                 tables = acting_tables()
                 scores = np.asarray(callback(tables), dtype=float)
@@ -310,13 +340,7 @@ def train_runs(
                 test_steps.append(step)
                 test_scores.append(scores)
                 best_scores = keep_best(best_q_tables, best_scores, tables, scores)
-            bar.update(length)
-            if progress:
-                bar.set_postfix(
-                    epsilon=config.epsilon(step),
-                    best_test=np.max(best_scores) if test_scores else np.nan,
-                    refresh=False,
-                )
+                show_progress(bar, step, 0)
 
     q_tables = np.ascontiguousarray(acting_tables())
     return RunsResult(

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from gymnasium.envs.classic_control.pendulum import angle_normalize as gymnasium_angle_normalize
 
-from tabq import kernels
+from tabq import engine, kernels
 from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.engine import (
     CACHE_LINE,
@@ -204,6 +204,80 @@ def test_every_block_runs_once_the_first_in_the_calling_thread(monkeypatch):
 
     with pytest.raises(ValueError, match="runs 5 to 7"):
         on_threads(7, failing)
+
+
+def test_runs_in_blocks_over_many_chunks_and_tests_are_each_the_run_alone(monkeypatch):
+    """Three runs on two threads, in chunks of 1,000 steps, tested every 2,500 (so a test falls
+    inside a chunk): run 1 is the run trained alone, in chunks of 2,500, table, episodes and
+    tests alike."""
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 2)
+    monkeypatch.setattr(engine, "CHUNK_ENTRIES", 3_000)
+    env_config, config = (
+        ENVS["FrozenLake 8x8"],
+        QLearningConfig(n_steps=10_000, callback_freq=2_500),
+    )
+
+    def test(q_tables):
+        return q_tables.sum(axis=(1, 2))
+
+    together = train_runs(env_config, config, seeds=[5, 6, 7], callback=test, progress=False)
+    alone = train_runs(env_config, config, seeds=[6], callback=test, progress=False)
+    np.testing.assert_array_equal(together.q_tables[1], alone.q_tables[0])
+    np.testing.assert_array_equal(together.best_q_tables[1], alone.best_q_tables[0])
+    np.testing.assert_array_equal(together.test_scores[:, 1], alone.test_scores[:, 0])
+    for field in ("episode_returns", "episode_lengths", "episode_end_steps"):
+        np.testing.assert_array_equal(getattr(together, field)[1], getattr(alone, field)[0])
+    assert together.test_steps.tolist() == [2_500, 5_000, 7_500, 10_000]
+
+
+def counted_chunks(monkeypatch, config, before_chunk):
+    """Chunks of 1,000 steps a run, on two threads, with ``before_chunk(first_run, chunks)``
+    called before each compiled chunk; returns the chunks each block (by its first run) took."""
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 2)
+    monkeypatch.setattr(engine, "CHUNK_ENTRIES", 2_000)
+    compiled = kernels.TRAIN_STEPS[config.update_rule, "table"]
+    chunks = {0: 0, 1: 0}
+
+    def train_steps(model, first_run, *arguments):
+        chunks[first_run] += 1
+        before_chunk(first_run, chunks)
+        compiled(model, first_run, *arguments)
+
+    monkeypatch.setitem(kernels.TRAIN_STEPS, (config.update_rule, "table"), train_steps)
+    return chunks
+
+
+def test_between_two_tests_a_block_never_waits_for_the_other(monkeypatch):
+    """Block 0 holds its first chunk until block 1 has taken all ten of its own: a wait for
+    the other block at every chunk would leave block 1 at its first."""
+    config = QLearningConfig(n_steps=10_000, callback_freq=10_000)
+    block_1_started_its_last = threading.Event()
+    waits = []
+
+    def before_chunk(first_run, chunks):
+        if first_run == 1 and chunks[1] == 10:
+            block_1_started_its_last.set()
+        if first_run == 0 and chunks[0] == 1:
+            waits.append(block_1_started_its_last.wait(timeout=60))
+
+    chunks = counted_chunks(monkeypatch, config, before_chunk)
+    train_runs(ENVS["FrozenLake 4x4"], config, seeds=[0, 1], progress=False)
+    assert waits == [True] and chunks == {0: 10, 1: 10}
+
+
+def test_when_the_calling_threads_block_fails_the_other_stops_at_its_next_chunk(monkeypatch):
+    """Ctrl-C lands in the calling thread, block 0's: block 1 ends within a few of its 10,000
+    chunks instead of training them all."""
+    config = QLearningConfig(n_steps=10_000_000, callback_freq=10_000_000)
+
+    def before_chunk(first_run, chunks):
+        if first_run == 0:
+            raise KeyboardInterrupt
+
+    chunks = counted_chunks(monkeypatch, config, before_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        train_runs(ENVS["FrozenLake 4x4"], config, seeds=[0, 1], progress=False)
+    assert chunks[0] == 1 and chunks[1] < 100
 
 
 def test_on_the_cliff_q_learning_walks_the_edge_and_sarsa_earns_more_on_the_way():
