@@ -295,8 +295,9 @@ def train_runs(
     def train_segment(block, first_run, last_run, start, end):
         """Steps ``start .. end - 1`` of runs ``first_run .. last_run - 1``, chunk by chunk,
         without waiting for the other blocks between chunks (they meet at ``end``, where the
-        test needs every table: a wait at every chunk cost 8% of two runs' speed); block 0,
-        in the calling thread, draws the bar."""
+        test needs every table: with a wait at every chunk two runs of FrozenLake8x8 on two
+        cores made 77.1M steps/s, without it 82.6M); block 0, in the calling thread, draws the
+        bar."""
         step = start
         while step < end and not stop.is_set():
             length = min(chunk, end - step)
