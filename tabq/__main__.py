@@ -134,10 +134,15 @@ def _report(run: Run, n_episodes: int, seed: int) -> str:
     """Held-out evaluation of a run, as lines of text."""
     env = run.make_env()
     returns = greedy_returns(env, run.q_table, n_episodes, seed)
-    lines = [
-        f"greedy return over {n_episodes} episodes (seeds from {seed}): "
-        f"{returns.mean():.4f} ± {returns.std():.4f}"
-    ]
+    if n_episodes == 1:
+        lines = [f"greedy return of 1 episode (seed {seed}): {returns[0]:.4f}"]
+    else:
+        spread = returns.std(ddof=1)
+        lines = [
+            f"greedy return over {n_episodes} episodes (seeds from {seed}): mean "
+            f"{returns.mean():.4f}, standard error {spread / np.sqrt(n_episodes):.4f} "
+            f"(standard deviation {spread:.4f})"
+        ]
     env_config = run.env_config
     if env_config.success_return is not None:
         lines.append(f"success rate: {success_rate(returns, env_config.success_return):.4f}")

@@ -13,6 +13,7 @@ import pytest
 
 from tabq.__main__ import main
 from tabq.config import UPDATE_RULES
+from tabq.evaluation import greedy_returns
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.presets import PRESETS, get_preset
 from tabq.runs import RUN_FORMAT, load_run, save_run
@@ -56,8 +57,15 @@ def test_train_evaluate_record_end_to_end(tmp_path):
 
     evaluated = tabq("evaluate", run_path, "--episodes", 50, "--seed", 7)
     assert evaluated.returncode == 0, evaluated.stderr
-    assert "over 50 episodes" in evaluated.stdout and "±" in evaluated.stdout
+    returns = greedy_returns(run.make_env(), run.q_table, 50, 7)
+    standard_deviation = returns.std(ddof=1)
+    assert (
+        f"over 50 episodes (seeds from 7): mean {returns.mean():.4f}, standard error "
+        f"{standard_deviation / np.sqrt(50):.4f} (standard deviation {standard_deviation:.4f})"
+    ) in evaluated.stdout
     assert "exact expected return within the 100-step limit" in evaluated.stdout
+    once = tabq("evaluate", run_path, "--episodes", 1, "--seed", 7)
+    assert f"greedy return of 1 episode (seed 7): {returns[0]:.4f}\n" in once.stdout
 
     recorded = tabq("record", run_path, "--gif", gif_path, "--episodes", 1)
     assert recorded.returncode == 0, recorded.stderr
