@@ -286,6 +286,7 @@ def train_runs(
     ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)
     ended_steps = np.zeros((n_runs, chunk), dtype=np.int64)
     n_ended = np.zeros(n_runs, dtype=np.int64)
+    ended_buffers = (ended_returns, ended_lengths, ended_steps)
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
     test_steps, test_scores = [], []
 
@@ -308,15 +309,14 @@ def train_runs(
                 ended_lengths, ended_steps, n_ended,
             )  # fmt: skip
             for run in range(first_run, last_run):
-                buffers = (ended_returns, ended_lengths, ended_steps)
-                for kept, buffer in zip(ended[run], buffers, strict=True):
+                for kept, buffer in zip(ended[run], ended_buffers, strict=True):
                     kept.append(buffer[run, : n_ended[run]].copy())
                 n_ended[run] = 0
             step += length
             if block == 0:
-                show_progress(bar, step, length)
+                show_progress(step, length)
 
-    def show_progress(bar, step, length):
+    def show_progress(step, length):
         bar.update(length)
         if progress:
             bar.set_postfix(
@@ -341,7 +341,7 @@ def train_runs(
                 test_steps.append(step)
                 test_scores.append(scores)
                 best_scores = keep_best(best_q_tables, best_scores, tables, scores)
-                show_progress(bar, step, 0)
+                show_progress(step, 0)
 
     q_tables = np.ascontiguousarray(acting_tables())
     return RunsResult(
