@@ -63,7 +63,7 @@ def frozenlake(seed: int, engine: str) -> float:
 def pendulum(seed: int) -> float:
     preset = tabq.get_preset("pendulum")
     learning = dataclasses.replace(preset.learning, callback_freq=1_000_000)
-    check = TimedCheck(tabq.engine.EpisodeTest(preset.env, n_episodes=100, seed=tabq.TEST_SEED))
+    check = TimedCheck(tabq.engine.EpisodeTest(preset.env, n_episodes=100, seeds=[tabq.TEST_SEED]))
     tabq.engine.train_runs(preset.env, learning, seeds=[seed], callback=check, progress=False)
     return check.seconds_to(-200.0)
 

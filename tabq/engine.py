@@ -375,13 +375,14 @@ def held_out_returns(
     Returns:
         Shape (R, n_episodes), or (n_episodes,) for one table.
     """
-    return _held_out_returns(env_model(env_config), q_tables, n_episodes, seed)
-
-
-def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray:
-    """:func:`held_out_returns` on an env model already built."""
-    n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
     seed = check_int("seed", seed, 0)
+    return _held_out_returns(env_model(env_config), q_tables, n_episodes, [seed])
+
+
+def _held_out_returns(model, q_tables, n_episodes: int, seeds: list[int]) -> np.ndarray:
+    """:func:`held_out_returns` on an env model already built: table ``r`` on the episodes
+    seeded ``seeds[r] + j``, or every table on ``seeds[0] + j`` if ``seeds`` holds one seed."""
+    n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
     q_tables = np.asarray(q_tables)
     stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
     shape = (model.n_states, model.n_actions)
@@ -391,8 +392,13 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
             f"({shape[0]}, {shape[1]}) for this env, got {q_tables.shape}"
         )
     check_q_table(stacked, shape, stacked=True)
-    episode_states = generator_states([np.random.default_rng(seed + j) for j in range(n_episodes)])
-    env_rngs = np.tile(episode_states, (len(stacked), 1, 1))
+    if len(seeds) not in (1, len(stacked)):
+        raise ValueError(f"q_tables must hold one table per seed, {len(seeds)}, got {len(stacked)}")
+    episode_states = {  # each first seed's episodes, once
+        seed: generator_states([np.random.default_rng(seed + j) for j in range(n_episodes)])
+        for seed in set(seeds)
+    }
+    env_rngs = np.stack([episode_states[seeds[r % len(seeds)]] for r in range(len(stacked))])
     tie_rngs = env_rngs.copy()  # each episode's ties: a generator seeded as its env is
     returns = np.zeros((len(stacked), n_episodes))
     tables = np.ascontiguousarray(stacked, dtype=np.float64)
@@ -412,22 +418,33 @@ def _held_out_returns(model, q_tables, n_episodes: int, seed: int) -> np.ndarray
 
 class EpisodeTest:
     """The periodic test of :func:`train_runs`: each run's mean greedy return over
-    ``n_episodes`` fresh episodes (see :func:`held_out_returns`), new ones every call.
+    ``n_episodes`` fresh episodes of its own, new ones every call: call ``k`` plays run
+    ``r``'s table on the episodes :func:`held_out_returns` plays from seed
+    ``seeds[r] + k * n_episodes``. So each run's scores depend on its own seed only, and the
+    runs' test noise is independent.
 
     Args:
         env_config: the env and its wrappers.
         n_episodes: episodes per test.
-        seed: the first test's first episode seed.
+        seeds: one first-episode seed per run (the scalar loop's test of training seed ``s``
+            starts at ``TEST_SEED + s``).
     """
 
-    def __init__(self, env_config: EnvConfig, n_episodes: int, seed: int):
+    def __init__(self, env_config: EnvConfig, n_episodes: int, seeds: Sequence[int]):
         self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
-        self._next_seed = check_int("seed", seed, 0)
+        self._next_seeds = check_seeds(seeds)
         self._model = env_model(env_config)
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
-        returns = _held_out_returns(self._model, q_tables, self.n_episodes, self._next_seed)
-        self._next_seed += self.n_episodes
+        q_tables = np.asarray(q_tables)
+        n_tables = len(q_tables) if q_tables.ndim == 3 else 1
+        if n_tables != len(self._next_seeds):
+            raise ValueError(
+                f"q_tables must hold one table per seed of the test, "
+                f"{len(self._next_seeds)}, got {n_tables}"
+            )
+        returns = _held_out_returns(self._model, q_tables, self.n_episodes, self._next_seeds)
+        self._next_seeds = [seed + self.n_episodes for seed in self._next_seeds]
         return returns.mean(axis=-1)
 
 

@@ -33,15 +33,14 @@ def make_test(test: CheckpointTest, env: EnvConfig, seeds: list[int]):
     """The periodic test of runs with these training seeds, on its own instances of the env.
 
     One seed (the scalar loop): a callable ``q_table -> score``, seeded ``TEST_SEED + seed``.
-    Several (the compiled engine): a callable ``q_tables -> scores``; every run is then
-    tested on the same episodes, or, for the blog's test, each on its own env seeded as the
-    scalar loop seeds it.
+    Several (the compiled engine): a callable ``q_tables -> scores``, each run tested on
+    episodes (or, for the blog's test, an env) seeded as the scalar loop seeds its own.
     """
     test_seeds = [TEST_SEED + seed for seed in seeds]
     if test.kind == "exact":
         return ExactTest(env.make())
     if test.kind == "episodes":
-        return engine.EpisodeTest(env, n_episodes=test.length, seed=test_seeds[0])
+        return engine.EpisodeTest(env, n_episodes=test.length, seeds=test_seeds)
     if test.kind == "blog":  # compiled, as BlogTest on the env seeded TEST_SEED + seed
         return engine.BlogTestRuns(env, n_steps=test.length, seeds=test_seeds)
     return None
@@ -240,7 +239,8 @@ def train_runs(
 ) -> RunsResult:
     """Train one independent run of ``preset`` per seed, all at once on the compiled engine
     (``preset.n_envs`` envs per run, whatever engine the preset names). Run ``r`` is the run
-    ``train_preset(preset, seeds[r])`` trains, bit for bit, when its test is the same.
+    ``train_preset(preset, seeds[r])`` trains, bit for bit, its periodic test included: each
+    run is tested on episodes (or an env) of its own, seeded as the scalar loop seeds them.
 
     ``changes`` replace fields of the preset's learning config (``alpha=0.05``, ...), for
     experiments that vary one thing at a time.

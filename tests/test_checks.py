@@ -79,7 +79,7 @@ def frozen_lake():
             "n_episodes must be an integer, got float 2.0",
         ),
         (
-            lambda: EpisodeTest(EnvConfig("FrozenLake-v1"), n_episodes=0, seed=0),
+            lambda: EpisodeTest(EnvConfig("FrozenLake-v1"), n_episodes=0, seeds=[0]),
             ValueError,
             r"n_episodes must be an integer in \[1, 1000000\], got 0",
         ),

@@ -15,7 +15,7 @@ import pytest
 from gymnasium.envs.classic_control.pendulum import angle_normalize as gymnasium_angle_normalize
 
 from tabq import engine, kernels
-from tabq.config import UPDATE_RULES, QLearningConfig
+from tabq.config import UPDATE_RULES, CheckpointTest, QLearningConfig
 from tabq.engine import (
     CACHE_LINE,
     BlogTestRuns,
@@ -43,6 +43,7 @@ from tabq.pcg64 import (
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import get_preset, train_preset, with_learning
+from tabq.presets import train_runs as train_runs_of_preset
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import angle_features, bin_indices
 
@@ -158,6 +159,23 @@ def test_the_presets_train_the_same_table_on_both_engines():
     scalar = train_preset(dataclasses.replace(preset, engine="scalar"), seed=1, progress=False)
     np.testing.assert_array_equal(compiled.best_q_table, scalar.best_q_table)
     assert compiled.best_score == scalar.best_score
+
+
+@pytest.mark.parametrize("kind", ["episodes", "blog"])
+def test_each_run_is_tested_on_episodes_of_its_own_as_the_scalar_loop_tests_it(kind):
+    """Run 1 of seeds [5, 6] keeps the table, and the scores, of seed 6 trained alone on the
+    scalar loop (test seeded TEST_SEED + 6), whatever the seed beside it."""
+    preset = dataclasses.replace(
+        with_learning(get_preset("frozenlake"), n_steps=20_000),
+        test=CheckpointTest(kind, length=20 if kind == "episodes" else 200),
+    )
+    beside_5 = train_runs_of_preset(preset, [5, 6], progress=False)
+    beside_7 = train_runs_of_preset(preset, [7, 6], progress=False)
+    alone = train_preset(dataclasses.replace(preset, engine="scalar"), seed=6, progress=False)
+    for together in (beside_5, beside_7):
+        np.testing.assert_array_equal(together.best_q_tables[1], alone.best_q_table)
+        np.testing.assert_array_equal(together.test_scores[:, 1], alone.test_scores)
+    assert not np.array_equal(beside_5.test_scores[:, 0], beside_5.test_scores[:, 1])
 
 
 @pytest.mark.parametrize("update_rule", UPDATE_RULES)
@@ -432,11 +450,14 @@ def test_the_compiled_blog_test_scores_as_blog_test_on_gymnasiums_env(name):
 
 def test_the_episode_test_plays_new_episodes_each_call():
     env_config = ENVS["FrozenLake 4x4"]
-    test = EpisodeTest(env_config, n_episodes=50, seed=3)
-    q_tables = np.zeros((1, 16, 4))
+    test = EpisodeTest(env_config, n_episodes=50, seeds=[3, 1_000])
+    q_tables = np.zeros((2, 16, 4))
     first, second = test(q_tables), test(q_tables)
-    np.testing.assert_array_equal(first, held_out_returns(env_config, q_tables, 50, 3).mean(1))
-    np.testing.assert_array_equal(second, held_out_returns(env_config, q_tables, 50, 53).mean(1))
+    for run, seed in enumerate([3, 1_000]):  # each run's episodes from its own seed
+        played = [held_out_returns(env_config, q_tables[run], 50, seed + k * 50) for k in (0, 1)]
+        np.testing.assert_array_equal([first[run], second[run]], np.mean(played, axis=1))
+    with pytest.raises(ValueError, match="one table per seed of the test, 2, got 3"):
+        test(np.zeros((3, 16, 4)))
 
 
 def test_taxis_fickle_passenger_is_refused():
