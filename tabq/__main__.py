@@ -137,11 +137,11 @@ def _report(run: Run, n_episodes: int, seed: int) -> str:
     if n_episodes == 1:
         lines = [f"greedy return of 1 episode (seed {seed}): {returns[0]:.4f}"]
     else:
-        spread = returns.std(ddof=1)
+        deviation = returns.std(ddof=1)  # the sample standard deviation over the episodes
         lines = [
             f"greedy return over {n_episodes} episodes (seeds from {seed}): mean "
-            f"{returns.mean():.4f}, standard error {spread / np.sqrt(n_episodes):.4f} "
-            f"(standard deviation {spread:.4f})"
+            f"{returns.mean():.4f}, standard error {deviation / np.sqrt(n_episodes):.4f} "
+            f"(standard deviation {deviation:.4f})"
         ]
     env_config = run.env_config
     if env_config.success_return is not None:

@@ -376,12 +376,12 @@ def held_out_returns(
         Shape (R, n_episodes), or (n_episodes,) for one table.
     """
     seed = check_int("seed", seed, 0)
-    return _held_out_returns(env_model(env_config), q_tables, n_episodes, [seed])
+    return _held_out_returns(env_model(env_config), q_tables, n_episodes, seed)
 
 
-def _held_out_returns(model, q_tables, n_episodes: int, seeds: list[int]) -> np.ndarray:
+def _held_out_returns(model, q_tables, n_episodes: int, seeds: int | list[int]) -> np.ndarray:
     """:func:`held_out_returns` on an env model already built: table ``r`` on the episodes
-    seeded ``seeds[r] + j``, or every table on ``seeds[0] + j`` if ``seeds`` holds one seed."""
+    seeded ``seeds[r] + j``, or, for one int ``seeds``, every table on ``seeds + j``."""
     n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
     q_tables = np.asarray(q_tables)
     stacked = q_tables if q_tables.ndim == 3 else q_tables[None]
@@ -392,13 +392,16 @@ def _held_out_returns(model, q_tables, n_episodes: int, seeds: list[int]) -> np.
             f"({shape[0]}, {shape[1]}) for this env, got {q_tables.shape}"
         )
     check_q_table(stacked, shape, stacked=True)
-    if len(seeds) not in (1, len(stacked)):
-        raise ValueError(f"q_tables must hold one table per seed, {len(seeds)}, got {len(stacked)}")
+    seeds = [seeds] * len(stacked) if isinstance(seeds, int) else seeds
+    if len(seeds) != len(stacked):
+        raise ValueError(
+            f"q_tables must hold one table per seed of the test, {len(seeds)}, got {len(stacked)}"
+        )
     episode_states = {  # each first seed's episodes, once
         seed: generator_states([np.random.default_rng(seed + j) for j in range(n_episodes)])
         for seed in set(seeds)
     }
-    env_rngs = np.stack([episode_states[seeds[r % len(seeds)]] for r in range(len(stacked))])
+    env_rngs = np.stack([episode_states[seed] for seed in seeds])
     tie_rngs = env_rngs.copy()  # each episode's ties: a generator seeded as its env is
     returns = np.zeros((len(stacked), n_episodes))
     tables = np.ascontiguousarray(stacked, dtype=np.float64)
@@ -436,13 +439,6 @@ class EpisodeTest:
         self._model = env_model(env_config)
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
-        q_tables = np.asarray(q_tables)
-        n_tables = len(q_tables) if q_tables.ndim == 3 else 1
-        if n_tables != len(self._next_seeds):
-            raise ValueError(
-                f"q_tables must hold one table per seed of the test, "
-                f"{len(self._next_seeds)}, got {n_tables}"
-            )
         returns = _held_out_returns(self._model, q_tables, self.n_episodes, self._next_seeds)
         self._next_seeds = [seed + self.n_episodes for seed in self._next_seeds]
         return returns.mean(axis=-1)
