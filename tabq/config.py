@@ -161,8 +161,12 @@ class Preset:
     def __post_init__(self) -> None:
         for name in ("name", "description"):
             value = getattr(self, name)
-            if not isinstance(value, str) or len(value) > 1_000:
-                raise TypeError(f"preset {name} must be a string of at most 1000 characters")
+            if not isinstance(value, str):
+                raise TypeError(f"preset {name} must be a string, got {type(value).__name__}")
+            if len(value) > 1_000:
+                raise ValueError(
+                    f"preset {name} must be at most 1000 characters, got {len(value):,}"
+                )
         for name, cls in (
             ("env", EnvConfig),
             ("learning", QLearningConfig),

@@ -62,6 +62,19 @@ def test_an_unknown_test_kind_is_refused():
         CheckpointTest("lucky")
 
 
+@pytest.mark.parametrize(
+    ("change", "error", "message"),
+    [
+        ({"name": None}, TypeError, "preset name must be a string, got NoneType"),
+        ({"description": 3}, TypeError, "preset description must be a string, got int"),
+        ({"description": "x" * 1_001}, ValueError, "at most 1000 characters, got 1,001"),
+    ],
+)
+def test_a_preset_s_name_and_description_are_checked(change, error, message):
+    with pytest.raises(error, match=message):
+        dataclasses.replace(get_preset("frozenlake"), **change)
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_frozenlake_reaches_072_exact_success_for_every_seed(seed):
     # the target, checked on the exact success probability, not on samples
