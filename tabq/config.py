@@ -172,8 +172,11 @@ class Preset:
             ("learning", QLearningConfig),
             ("test", CheckpointTest),
         ):
-            if not isinstance(getattr(self, name), cls):
-                raise TypeError(f"preset {name} must be a {cls.__name__}")
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                raise TypeError(
+                    f"preset {name} must be a {cls.__name__}, got {type(value).__name__}"
+                )
         if self.engine not in ENGINES:
             raise ValueError(f"engine must be one of {ENGINES}, got {str(self.engine)[:40]!r}")
         check_int("n_envs", self.n_envs, 1, 1_000_000)

@@ -100,8 +100,13 @@ def _check_map(desc) -> list[str]:
     """A FrozenLake map: equal-length rows of S, F, H, G, at least one S and one G."""
     if not isinstance(desc, (list, tuple)) or not all(isinstance(row, str) for row in desc):
         raise TypeError(f"desc must be a list of strings, got {type(desc).__name__}")
-    if not desc or len({len(row) for row in desc}) != 1 or not desc[0]:
-        raise ValueError("desc must be a non-empty list of rows of equal length")
+    if not desc:
+        raise ValueError("desc must hold at least one row, got none")
+    lengths = [len(row) for row in desc]
+    if min(lengths) != max(lengths) or not desc[0]:
+        raise ValueError(
+            f"desc's rows must share one non-zero length, got {min(lengths)} to {max(lengths)}"
+        )
     n_cells = len(desc) * len(desc[0])
     if n_cells > MAX_MAP_CELLS:
         raise ValueError(

@@ -68,9 +68,10 @@ def test_an_unknown_test_kind_is_refused():
         ({"name": None}, TypeError, "preset name must be a string, got NoneType"),
         ({"description": 3}, TypeError, "preset description must be a string, got int"),
         ({"description": "x" * 1_001}, ValueError, "at most 1000 characters, got 1,001"),
+        ({"learning": {"alpha": 0.1}}, TypeError, "learning must be a QLearningConfig, got dict"),
     ],
 )
-def test_a_preset_s_name_and_description_are_checked(change, error, message):
+def test_a_preset_s_fields_are_checked_naming_what_came(change, error, message):
     with pytest.raises(error, match=message):
         dataclasses.replace(get_preset("frozenlake"), **change)
 
