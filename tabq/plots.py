@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import matplotlib.colors
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -210,7 +211,7 @@ def plot_pendulum_map(
     ax: plt.Axes | None = None,
     title: str | None = None,
     label: str = "",
-    cmap: str = "viridis",
+    cmap: str | matplotlib.colors.Colormap = "viridis",
     **imshow_kwargs,
 ) -> plt.Axes:
     """One value per (angle, velocity) bin, as an image over the plane.
