@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from tabq.config import MAX_STEPS, UPDATE_RULES
+from tabq.engine import held_out_returns, steps_env
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, greedy_returns, success_rate
 from tabq.files import check_writable
 from tabq.planning import (
@@ -130,18 +131,30 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _held_out_returns(run: Run, n_episodes: int, seed: int) -> np.ndarray:
+    """The run's greedy returns on ``n_episodes`` episodes, episode ``j`` gymnasium's env
+    seeded ``seed + j``: :func:`tabq.engine.held_out_returns`'s episodes (the notebooks' and
+    the README's results table's, from ``EVALUATION_SEED``), compiled, or, for an env the
+    compiled engine does not step, one :func:`greedy_returns` episode after another."""
+    if steps_env(run.env_config):
+        return held_out_returns(run.env_config, run.q_table, n_episodes, seed)
+    env = run.make_env()
+    episodes = [greedy_returns(env, run.q_table, 1, seed + j) for j in range(n_episodes)]
+    return np.concatenate(episodes)
+
+
 def _report(run: Run, n_episodes: int, seed: int) -> str:
     """Held-out evaluation of a run, as lines of text."""
     env = run.make_env()
-    returns = greedy_returns(env, run.q_table, n_episodes, seed)
+    returns = _held_out_returns(run, n_episodes, seed)
     if n_episodes == 1:
         lines = [f"greedy return of 1 episode (seed {seed}): {returns[0]:.4f}"]
     else:
         deviation = returns.std(ddof=1)  # the sample standard deviation over the episodes
         lines = [
-            f"greedy return over {n_episodes} episodes (seeds from {seed}): mean "
-            f"{returns.mean():.4f}, standard error {deviation / np.sqrt(n_episodes):.4f} "
-            f"(standard deviation {deviation:.4f})"
+            f"greedy return over {n_episodes} episodes (seeds {seed} to "
+            f"{seed + n_episodes - 1}): mean {returns.mean():.4f}, standard error "
+            f"{deviation / np.sqrt(n_episodes):.4f} (standard deviation {deviation:.4f})"
         ]
     env_config = run.env_config
     if env_config.success_return is not None:

@@ -43,6 +43,7 @@ __all__ = [
     "RunsResult",
     "env_model",
     "held_out_returns",
+    "steps_env",
     "train_runs",
 ]
 
@@ -95,6 +96,12 @@ def on_threads(
             job.result()
 
 
+def steps_env(env_config: EnvConfig) -> bool:
+    """Whether the compiled engine steps the env ``env_config`` builds: every env tabq
+    supports, but a Taxi with a fickle passenger (its extra random draws are not compiled)."""
+    return not env_config.kwargs.get("fickle_passenger", False)
+
+
 def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumModel:
     """The arrays the compiled loop steps, read off the gymnasium env ``env_config`` builds
     (its transition table, its constants, its wrappers), so that both agree by construction.
@@ -138,7 +145,7 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
             ),
             two=2.0,
         )
-    if env_config.kwargs.get("fickle_passenger"):
+    if not steps_env(env_config):
         raise ValueError("the compiled engine does not step Taxi's fickle passenger")
     arrays = transition_arrays(env)
     return kernels.TableModel(
@@ -409,13 +416,18 @@ def _held_out_returns(model, q_tables, n_episodes: int, seeds: int | list[int]) 
     state_real = per_run_rows(n_blocks, (1, kernels.PENDULUM_STATE_SIZE))
     tie_skip = skip_factors(model.n_actions)  # a greedy step's tie keys, when unread
     greedy_episodes = kernels.GREEDY_EPISODES[kernels.env_kind(model)]
-    on_threads(
-        returns.size,
-        lambda block, first, last: greedy_episodes(
-            model, tables, env_rngs, tie_rngs, tie_skip, returns, first, last,
-            state_real[block, 0],
-        ),
-    )  # fmt: skip
+
+    def play(block, first, last, offset):
+        greedy_episodes(
+            model, tables, env_rngs, tie_rngs, tie_skip, returns, offset + first,
+            offset + last, state_real[block, 0],
+        )  # fmt: skip
+
+    # (table, episode) pairs in chunks of at most about CHUNK_ENTRIES steps (every episode at
+    # its time limit), so that Ctrl-C lands between two chunks, as it does in training
+    chunk = max(1, CHUNK_ENTRIES // model.max_episode_steps)
+    for offset in range(0, returns.size, chunk):
+        on_threads(min(chunk, returns.size - offset), partial(play, offset=offset))
     return returns if q_tables.ndim == 3 else returns[0]
 
 

@@ -13,7 +13,7 @@ import pytest
 
 from tabq.__main__ import main
 from tabq.config import UPDATE_RULES
-from tabq.evaluation import greedy_returns
+from tabq.evaluation import EVALUATION_SEED, greedy_returns
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.presets import PRESETS, get_preset
 from tabq.runs import RUN_FORMAT, load_run, save_run
@@ -45,6 +45,12 @@ def test_presets_lists_every_preset_one_a_line():
     assert all(len(line.split()) > 3 for line in lines)
 
 
+def gymnasiums_episodes(run, n_episodes, seed):
+    """The run's greedy returns on gymnasium's own env, episode j seeded seed + j."""
+    env = run.make_env()
+    return np.array([greedy_returns(env, run.q_table, 1, seed + j)[0] for j in range(n_episodes)])
+
+
 def test_train_evaluate_record_end_to_end(tmp_path):
     run_path, gif_path = tmp_path / "fl.npz", tmp_path / "fl.gif"
     trained = tabq("train", "frozenlake", "--seed", 1, "--steps", 10_000, "--out", run_path)
@@ -57,10 +63,10 @@ def test_train_evaluate_record_end_to_end(tmp_path):
 
     evaluated = tabq("evaluate", run_path, "--episodes", 50, "--seed", 7)
     assert evaluated.returncode == 0, evaluated.stderr
-    returns = greedy_returns(run.make_env(), run.q_table, 50, 7)
+    returns = gymnasiums_episodes(run, 50, 7)
     standard_deviation = returns.std(ddof=1)
     assert (
-        f"over 50 episodes (seeds from 7): mean {returns.mean():.4f}, standard error "
+        f"over 50 episodes (seeds 7 to 56): mean {returns.mean():.4f}, standard error "
         f"{standard_deviation / np.sqrt(50):.4f} (standard deviation {standard_deviation:.4f})"
     ) in evaluated.stdout
     assert "exact expected return within the 100-step limit" in evaluated.stdout
@@ -141,7 +147,9 @@ def test_train_pendulum_on_the_compiled_engine_end_to_end(tmp_path):
     run_path = tmp_path / "pendulum.npz"
     trained = tabq("train", "pendulum", "--steps", 100_001, "--out", run_path, "--episodes", 5)
     assert trained.returncode == 0, trained.stderr
-    assert "greedy return over 5 episodes" in trained.stdout
+    returns = gymnasiums_episodes(load_run(run_path), 5, EVALUATION_SEED)
+    assert f"greedy return over 5 episodes (seeds {EVALUATION_SEED} to " in trained.stdout
+    assert f"mean {returns.mean():.4f}, standard error" in trained.stdout
     assert "success rate" not in trained.stdout  # Pendulum has no notion of success
     run = load_run(run_path)
     assert run.q_table.shape == (91 * 81, 3)
@@ -203,6 +211,18 @@ def test_record_refuses_to_overwrite_its_own_run(tmp_path, capsys):
         [f"error: refusing to write the GIF over its own run file {path}"],
     )
     assert path.read_bytes() == before
+
+
+def test_a_fickle_taxi_the_compiled_engine_cannot_step_evaluates_on_gymnasiums_env(
+    tmp_path, capsys
+):
+    run_path = a_run(tmp_path, "taxi", kwargs={"fickle_passenger": True})
+    run = load_run(run_path)
+    run = dataclasses.replace(run, q_table=np.random.default_rng(3).random(run.q_table.shape))
+    save_run(run_path, run.q_table, run.preset, 0)
+    assert main(["evaluate", str(run_path), "--episodes", "4", "--seed", "11"]) == 0
+    returns = gymnasiums_episodes(run, 4, 11)
+    assert f"(seeds 11 to 14): mean {returns.mean():.4f}," in capsys.readouterr().out
 
 
 def test_a_time_bucketed_run_evaluates_exactly(tmp_path, capsys):

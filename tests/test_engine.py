@@ -433,6 +433,21 @@ def test_held_out_returns_are_gymnasiums_own_episodes(name):
     np.testing.assert_array_equal(compiled, expected)
 
 
+@pytest.mark.parametrize("name", ["Taxi, rainy", "Pendulum, angle bins"])
+def test_held_out_returns_in_small_chunks_are_the_same_returns(monkeypatch, name):
+    """The (table, episode) pairs are played in chunks (Ctrl-C lands between two); chunks of
+    one, two or three pairs, across the tables' boundaries, play the same episodes."""
+    env_config = ENVS[name]
+    q_tables = tables_with_and_without_ties(env_config, 3)
+    whole = held_out_returns(env_config, q_tables, n_episodes=7, seed=40)
+    assert len(np.unique(whole)) > 7  # (so that a pair played twice, or not at all, shows)
+    limit = int(env_config.make().spec.max_episode_steps)
+    for pairs_per_chunk in (1, 2, 3):
+        monkeypatch.setattr(engine, "CHUNK_ENTRIES", pairs_per_chunk * limit)
+        chunked = held_out_returns(env_config, q_tables, n_episodes=7, seed=40)
+        np.testing.assert_array_equal(chunked, whole)
+
+
 @pytest.mark.parametrize(
     "name",
     ["FrozenLake 4x4", "FrozenLake 4x4, time buckets", "Taxi, rainy", "Pendulum, the blog's bins"],
