@@ -46,6 +46,8 @@ MAX_FILE_BYTES = 8 * MAX_TABLE_ENTRIES + 4 * MAX_CONFIG_CHARS + 65_536
 """The largest run file: the largest table, the longest config, and the zip's overhead."""
 MEMBERS = ("q_table.npy", "config.npy")
 CONFIG_KEYS = ("format", "preset", "seed", "best_test_score")
+ZIP_END_RECORD = b"PK\x05\x06"
+"""The signature of a zip's end record: 22 bytes, then a comment of up to 65,535."""
 ZIP_TIMESTAMP = (1980, 1, 1, 0, 0, 0)
 """Every member's timestamp: the file depends on its content alone."""
 
@@ -127,6 +129,19 @@ def _read_header(member, name: str) -> tuple[tuple[int, ...], bool, np.dtype]:
         raise ValueError(f"{name} has a malformed npy header") from None
 
 
+def _declared_member_count(path: Path) -> int:
+    """How many members a zip's end record declares (bytes 10 to 11 of the last one in the
+    file's final 22 + 65,535 bytes, where :mod:`zipfile` looks too), read before
+    :class:`zipfile.ZipFile` builds an entry for every member of its directory: a run file
+    of a million empty members is refused without building a million entries."""
+    with path.open("rb") as file:
+        size = file.seek(0, 2)
+        file.seek(max(0, size - 22 - 65_535))
+        tail = file.read()
+    end_record = tail.rfind(ZIP_END_RECORD)
+    return int.from_bytes(tail[end_record + 10 : end_record + 12], "little")
+
+
 def _read_array(archive: zipfile.ZipFile, name: str, check_header) -> np.ndarray:
     """Read one npy member, its header checked by ``check_header(shape, dtype)`` first."""
     with archive.open(name) as member:
@@ -191,8 +206,10 @@ def load_run(path: str | Path) -> Run:
         raise ValueError(f"{path} is not a run file: it is not a regular file")
     if path.stat().st_size > MAX_FILE_BYTES:
         raise ValueError(f"{path} is larger than any run file ({MAX_FILE_BYTES:,} bytes)")
-    if not zipfile.is_zipfile(path):
+    if not zipfile.is_zipfile(path):  # (it has an end record, then)
         raise ValueError(f"{path} is not a run file: expected an .npz archive")
+    if _declared_member_count(path) > len(MEMBERS):
+        raise ValueError(f"{path}: it must hold exactly {' and '.join(MEMBERS)}")
     try:
         with zipfile.ZipFile(path) as archive:
             names = archive.namelist()

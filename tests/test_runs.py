@@ -112,6 +112,20 @@ def test_a_run_file_with_an_extra_member_is_refused(tmp_path, preset):
         load_run(path)
 
 
+def test_a_zip_of_many_members_is_refused_before_its_directory_is_read(tmp_path, monkeypatch):
+    path = tmp_path / "run.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        for name in ("q_table.npy", "config.npy", *map(str, range(1_000))):
+            archive.writestr(name, b"")
+
+    def unexpected_zipfile(*args, **kwargs):
+        raise AssertionError("zipfile.ZipFile parsed the directory")
+
+    monkeypatch.setattr(zipfile, "ZipFile", unexpected_zipfile)
+    with pytest.raises(ValueError, match="must hold exactly q_table.npy and config.npy"):
+        load_run(path)
+
+
 def test_members_that_are_not_npy_files_are_refused(tmp_path):
     path = tmp_path / "run.npz"
     with zipfile.ZipFile(path, "w") as archive:
