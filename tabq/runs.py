@@ -5,7 +5,8 @@ A run file is an ``.npz`` (a zip) holding exactly two npy arrays: ``q_table`` (f
 the best test score). A run file from a stranger is data, never code. Loading it:
 
 - never unpickles (only plain float and string arrays are read);
-- reads each array's declared dtype and shape from its npy header *before* reading it, and
+- reads the member count from the zip's end record before the directory is parsed, and
+  each array's declared dtype and shape from its npy header *before* reading it, and
   reads no more bytes than that shape needs, so a tiny file cannot claim gigabytes;
 - checks the whole configuration (every field, its type and range, the env id against an
   allowlist) before anything is built, so a file cannot make gymnasium import a module;
