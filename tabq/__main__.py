@@ -131,14 +131,13 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _held_out_returns(run: Run, n_episodes: int, seed: int) -> np.ndarray:
+def _evaluation_returns(run: Run, env: gym.Env, n_episodes: int, seed: int) -> np.ndarray:
     """The run's greedy returns on ``n_episodes`` episodes, episode ``j`` gymnasium's env
     seeded ``seed + j``: :func:`tabq.engine.held_out_returns`'s episodes (the notebooks' and
     the README's results table's, from ``EVALUATION_SEED``), compiled, or, for an env the
-    compiled engine does not step, one :func:`greedy_returns` episode after another."""
+    compiled engine does not step, one :func:`greedy_returns` episode of ``env`` at a time."""
     if steps_env(run.env_config):
         return held_out_returns(run.env_config, run.q_table, n_episodes, seed)
-    env = run.make_env()
     episodes = [greedy_returns(env, run.q_table, 1, seed + j) for j in range(n_episodes)]
     return np.concatenate(episodes)
 
@@ -146,7 +145,7 @@ def _held_out_returns(run: Run, n_episodes: int, seed: int) -> np.ndarray:
 def _report(run: Run, n_episodes: int, seed: int) -> str:
     """Held-out evaluation of a run, as lines of text."""
     env = run.make_env()
-    returns = _held_out_returns(run, n_episodes, seed)
+    returns = _evaluation_returns(run, env, n_episodes, seed)
     if n_episodes == 1:
         lines = [f"greedy return of 1 episode (seed {seed}): {returns[0]:.4f}"]
     else:

@@ -136,7 +136,7 @@ def _declared_member_count(path: Path) -> int:
     :class:`zipfile.ZipFile` builds an entry for every member of its directory: a run file
     of a million empty members is refused without building a million entries."""
     with path.open("rb") as file:
-        size = file.seek(0, 2)
+        size = file.seek(0, io.SEEK_END)
         file.seek(max(0, size - 22 - 65_535))
         tail = file.read()
     end_record = tail.rfind(ZIP_END_RECORD)
