@@ -51,6 +51,13 @@ def greedy_action(
     return np.lexsort((random_keys, q_values))[-1]
 
 
+def _check_step(step) -> None:
+    """A schedule is defined from step 0 on (before it, ``start * factor ** t`` would exceed
+    ``start``, and the linear one would rise above it)."""
+    if step < 0:
+        raise ValueError(f"a schedule's step must be >= 0, got {step}")
+
+
 def _check_start_and_floor(schedule) -> None:
     start = check_real("schedule start", schedule.start, 0.0, 1.0)
     floor = check_real("schedule floor", schedule.floor, 0.0, 1.0)
@@ -90,6 +97,7 @@ class ExponentialDecay:
         object.__setattr__(self, "factor", factor)
 
     def __call__(self, step: int) -> float:
+        _check_step(step)
         return max(self.floor, self.start * self.factor**step)
 
     @property
@@ -126,6 +134,7 @@ class LinearDecay:
         object.__setattr__(self, "n_steps", check_int("schedule n_steps", self.n_steps, 1))
 
     def __call__(self, step: int) -> float:
+        _check_step(step)
         return max(self.floor, self.start - (self.start - self.floor) * step / self.n_steps)
 
     @property

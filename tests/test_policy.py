@@ -95,3 +95,11 @@ def test_random_ties_off_is_np_argmax(rng):
     ]
     assert chosen == np.argmax(q_values, axis=1).tolist()
     assert int(greedy_action(np.zeros(4), rng, random_ties=False)) == 0
+
+
+@pytest.mark.parametrize("schedule", [ExponentialDecay(), LinearDecay()])
+def test_a_schedule_refuses_a_negative_step(schedule):
+    # before step 0 both formulas rise above their start (the linear one gave 1.09 at -1)
+    assert schedule(0) == 1.0
+    with pytest.raises(ValueError, match="a schedule's step must be >= 0, got -1"):
+        schedule(-1)
