@@ -42,7 +42,15 @@ def greedy_action(
 
     Returns:
         The chosen action's index.
+
+    Raises:
+        ValueError: if ``q_values`` is not one non-empty row (a whole Q-table, say).
     """
+    q_values = np.asarray(q_values)
+    if q_values.ndim != 1 or q_values.size == 0:
+        raise ValueError(
+            f"q_values must be one state's Q-values, shape (n_actions,), got shape {q_values.shape}"
+        )
     random_keys = rng.random(q_values.shape) if isinstance(rng, np.random.Generator) else rng
     if not random_ties:
         return np.argmax(q_values)

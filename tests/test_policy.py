@@ -103,3 +103,10 @@ def test_a_schedule_refuses_a_negative_step(schedule):
     assert schedule(0) == 1.0
     with pytest.raises(ValueError, match="a schedule's step must be >= 0, got -1"):
         schedule(-1)
+
+
+@pytest.mark.parametrize("q_values", [np.zeros((16, 4)), np.zeros(0), np.float64(1.0)])
+def test_greedy_action_refuses_anything_but_one_row(q_values, rng):
+    # a whole table once returned a row of indices: lexsort sorts along its last axis
+    with pytest.raises(ValueError, match=r"one state's Q-values, shape \(n_actions,\), got shape"):
+        greedy_action(q_values, rng)
