@@ -209,16 +209,17 @@ def load_run(path: str | Path) -> Run:
         raise ValueError(f"{path} is larger than any run file ({MAX_FILE_BYTES:,} bytes)")
     if not zipfile.is_zipfile(path):  # (it has an end record, then)
         raise ValueError(f"{path} is not a run file: expected an .npz archive")
-    if _declared_member_count(path) > len(MEMBERS):
-        raise ValueError(f"{path}: it must hold exactly {' and '.join(MEMBERS)}")
+    only_members = f"it must hold exactly {' and '.join(MEMBERS)}"
     try:
+        if _declared_member_count(path) > len(MEMBERS):  # before zipfile reads the directory
+            raise ValueError(only_members)
         with zipfile.ZipFile(path) as archive:
             names = archive.namelist()
             missing = [name[:-4] for name in MEMBERS if name not in names]
             if missing:
                 raise ValueError(f"it lacks {' and '.join(missing)}")
             if sorted(names) != sorted(MEMBERS):
-                raise ValueError(f"it must hold exactly {' and '.join(MEMBERS)}")
+                raise ValueError(only_members)
             config_array = _read_array(archive, "config.npy", _check_config_header)
             preset, seed, score = _parse_config(str(config_array.item()))
             env = preset.env.make()
