@@ -288,7 +288,11 @@ def train_runs(
         envs.rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
 
     alpha, epsilon = _schedule_arguments(config.alpha), _schedule_arguments(config.epsilon)
-    chunk = max(1, min(CHUNK_ENTRIES // n_runs, config.callback_freq, n_steps))
+    # the runs meet at each test; without one, only at the end (meeting every callback_freq
+    # steps for nothing, two runs of FrozenLake8x8 made 37.3M steps/s, one 40.0M, as
+    # callback_freq 10,000 then cut them into 0.25 ms segments, each a thread's start and join)
+    test_every = config.callback_freq if callback is not None else n_steps
+    chunk = max(1, min(CHUNK_ENTRIES // n_runs, test_every, n_steps))
     ended_returns = np.zeros((n_runs, chunk))
     ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)
     ended_steps = np.zeros((n_runs, chunk), dtype=np.int64)
@@ -337,10 +341,10 @@ def train_runs(
         total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
     ) as bar:
         while step < n_steps:
-            end = min(n_steps, (step // config.callback_freq + 1) * config.callback_freq)
+            end = min(n_steps, (step // test_every + 1) * test_every)
             on_threads(n_runs, partial(train_segment, start=step, end=end), stop)
             step = end
-            if callback is not None and step % config.callback_freq == 0:
+            if callback is not None and step % test_every == 0:
                 tables = acting_tables()
                 scores = np.asarray(callback(tables), dtype=float)
                 if scores.shape != (n_runs,):

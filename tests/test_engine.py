@@ -265,10 +265,12 @@ def counted_chunks(monkeypatch, config, before_chunk):
     return chunks
 
 
-def test_between_two_tests_a_block_never_waits_for_the_other(monkeypatch):
+@pytest.mark.parametrize("callback_freq", [10_000, 1_000])
+def test_between_two_tests_a_block_never_waits_for_the_other(monkeypatch, callback_freq):
     """Block 0 holds its first chunk until block 1 has taken all ten of its own: a wait for
-    the other block at every chunk would leave block 1 at its first."""
-    config = QLearningConfig(n_steps=10_000, callback_freq=10_000)
+    the other block at every chunk would leave block 1 at its first. Without a callback
+    there is no test to meet at, whatever ``callback_freq`` says."""
+    config = QLearningConfig(n_steps=10_000, callback_freq=callback_freq)
     block_1_started_its_last = threading.Event()
     waits = []
 
