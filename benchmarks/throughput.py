@@ -154,9 +154,11 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
             n_steps,
         ),
     }
+    # callback_freq left at its default, 5,000, as a user's config has it: with no callback
+    # the runs must not meet every 5,000 steps (they did, and two runs made no more steps
+    # than one)
     compiled_config = tabq.QLearningConfig(
         n_steps=COMPILED_FACTOR * n_steps,
-        callback_freq=COMPILED_FACTOR * n_steps,
         epsilon=tabq.ExponentialDecay(1.0, 0.9999995, 0.05),
     )
     tabq.engine.train_runs(compiled_env, config, seeds=[0], progress=False)  # compile, or load
