@@ -66,34 +66,41 @@ def per_run_rows(n_runs: int, shape: tuple[int, ...], dtype=np.float64, fill=0) 
 def run_blocks(n_runs: int) -> list[tuple[int, int]]:
     """Runs ``0 .. n_runs - 1`` cut into one contiguous block (first, last) per thread, as
     many threads as numba's (``NUMBA_NUM_THREADS``, by default the cores)."""
-    edges = np.linspace(0, n_runs, min(n_runs, numba.config.NUMBA_NUM_THREADS) + 1)
-    edges = edges.round().astype(int)
-    return list(zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True))
+    n_blocks = min(n_runs, numba.config.NUMBA_NUM_THREADS)
+    edges = [round(block * n_runs / n_blocks) for block in range(n_blocks + 1)]
+    return list(zip(edges[:-1], edges[1:], strict=True))
 
 
 def on_threads(
-    n_items: int, call: Callable[[int, int, int], None], stop: threading.Event | None = None
+    n_items: int,
+    call: Callable[[int, int, int], None],
+    stop: threading.Event | None = None,
+    pool: ThreadPoolExecutor | None = None,
 ) -> None:
     """``call(block, first, last)`` for each block of :func:`run_blocks` at once: block 0 in
     this thread, the others on threads of their own (the compiled calls hold no lock); returns
     when all are done, raising a block's error. One block needs no thread: a single run then
     trains in the calling thread, where Ctrl-C lands. If block 0 fails (Ctrl-C, say), ``stop``
     is set before the other blocks are waited for, so that a ``call`` that checks it between
-    its compiled calls ends early."""
+    its compiled calls ends early. ``pool`` holds the threads, kept by a caller that calls
+    again and again (one block a worker); without it the threads last this call only."""
     (first, last), *others = run_blocks(n_items)
     if not others:
         call(0, first, last)
         return
-    with ThreadPoolExecutor(len(others)) as pool:
-        jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(others, 1)]
-        try:
-            call(0, first, last)
-        except BaseException:
-            if stop is not None:
-                stop.set()
-            raise
-        for job in jobs:
-            job.result()
+    if pool is None:
+        with ThreadPoolExecutor(len(others)) as threads_of_this_call:
+            on_threads(n_items, call, stop, threads_of_this_call)
+        return
+    jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(others, 1)]
+    try:
+        call(0, first, last)
+    except BaseException:
+        if stop is not None:
+            stop.set()
+        raise
+    for job in jobs:
+        job.result()
 
 
 def steps_env(env_config: EnvConfig) -> bool:
@@ -337,12 +344,17 @@ def train_runs(
             )
 
     step = 0
-    with tqdm(
-        total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
-    ) as bar:
+    with (
+        tqdm(
+            total=n_steps, disable=not progress, desc=UPDATE_RULES[config.update_rule], unit="step"
+        ) as bar,
+        # the blocks' threads, started once: started at every test, they cost two runs of
+        # FrozenLake8x8 tested every 10,000 steps 28.6M steps/s against 49.7M
+        ThreadPoolExecutor(max(1, len(run_blocks(n_runs)) - 1)) as pool,
+    ):
         while step < n_steps:
             end = min(n_steps, (step // test_every + 1) * test_every)
-            on_threads(n_runs, partial(train_segment, start=step, end=end), stop)
+            on_threads(n_runs, partial(train_segment, start=step, end=end), stop, pool)
             step = end
             if callback is not None and step % test_every == 0:
                 tables = acting_tables()

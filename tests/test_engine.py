@@ -285,6 +285,25 @@ def test_between_two_tests_a_block_never_waits_for_the_other(monkeypatch, callba
     assert waits == [True] and chunks == {0: 10, 1: 10}
 
 
+def test_the_blocks_threads_start_once_for_all_the_tests(monkeypatch):
+    """Ten tests, one pool of threads: its start and shutdown cost more than 10,000 steps."""
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 2)
+    pools = []
+
+    class CountedPool(engine.ThreadPoolExecutor):
+        def __init__(self, *arguments, **keywords):
+            pools.append(self)
+            super().__init__(*arguments, **keywords)
+
+    monkeypatch.setattr(engine, "ThreadPoolExecutor", CountedPool)
+    config = QLearningConfig(n_steps=10_000, callback_freq=1_000)
+    result = train_runs(
+        ENVS["FrozenLake 4x4"], config, seeds=[0, 1], callback=lambda q: q.sum(axis=(1, 2)),
+        progress=False,
+    )  # fmt: skip
+    assert len(result.test_steps) == 10 and len(pools) == 1
+
+
 def test_when_the_calling_threads_block_fails_the_other_stops_at_its_next_chunk(monkeypatch):
     """Ctrl-C lands in the calling thread, block 0's: block 1 ends within a few of its 10,000
     chunks instead of training them all."""
