@@ -14,6 +14,8 @@ For each env, interleaved and repeated (the median is reported: the machine is s
   20x, 1M steps took 50 ms on FrozenLake and its fixed costs showed);
 - tabq compiled R=2: two runs at once (two cores, two threads of one process), 200x the steps
   each;
+- tabq compiled R=1 and R=2, tested: the same, with a periodic test every 10,000 steps
+  that takes no time (a callback returning zeros): what the engine spends around its tests;
 - tabq compiled, 2 processes: the same two runs, one in each of two worker processes (one
   process per core), started warm, so that the row compares the two ways to use the cores.
 
@@ -26,6 +28,7 @@ Targets: 30M steps/s on FrozenLake8x8 and 10M on Pendulum on one core; two runs 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import multiprocessing
 import os
 import statistics
@@ -44,6 +47,8 @@ RUNS = (1, 2)
 """The numbers of runs (cores) at which the compiled engine is measured."""
 COMPILED_FACTOR = 200
 """How many times the Python loops' steps a compiled run takes."""
+TEST_EVERY = 10_000
+"""Steps between two periodic tests in the "tested" rows (the frozenlake8x8 preset's)."""
 TORQUES = gaussian_kernel_torques(11, sigma=0.5)
 PENDULUM_LOW, PENDULUM_HIGH, PENDULUM_BINS = np.array([-1, -1, -8]), np.array([1, 1, 8]), 10
 
@@ -170,6 +175,19 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
 
         result[f"tabq compiled R={n_runs}"] = (run, compiled_config.n_steps * n_runs)
 
+    # the same, meeting for a test every 10,000 steps (a test that takes no time): what the
+    # engine spends around the periodic tests
+    tested_config = dataclasses.replace(compiled_config, callback_freq=TEST_EVERY)
+    for n_runs in RUNS:
+
+        def tested_run(seed, n_runs=n_runs):
+            seeds = list(range(seed, seed + n_runs))
+            tabq.engine.train_runs(
+                compiled_env, tested_config, seeds=seeds, callback=no_test, progress=False
+            )
+
+        result[f"tabq compiled R={n_runs}, tested"] = (tested_run, tested_config.n_steps * n_runs)
+
     def in_processes(seed):
         runs = [
             pool.submit(train_compiled, compiled_env, compiled_config, seed + k)
@@ -183,6 +201,11 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
         compiled_config.n_steps * max(RUNS),
     )
     return result
+
+
+def no_test(q_tables: np.ndarray) -> np.ndarray:
+    """A periodic test that takes no time: a score of 0 for every run."""
+    return np.zeros(len(q_tables))
 
 
 def train_compiled(env_config, config, seed: int) -> None:
