@@ -89,7 +89,7 @@ def main() -> None:
     parser.add_argument("--blog-seeds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=500)
     parser.add_argument("--steps", type=int, default=50_000)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     lines = [
         BEGIN,

@@ -244,7 +244,7 @@ def main() -> None:
         default=50_000,
         help=f"steps of the Python loops (the compiled ones take {COMPILED_FACTOR}x a run)",
     )
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     for env_name in args.env:
         median = measure(env_name, args.steps, args.repeats)
