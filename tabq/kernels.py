@@ -35,10 +35,9 @@ two thirds of a first call's 22 s.)
 
 **One loop per rule and kind of env.** ``TRAIN_STEPS[rule, kind]`` is the loop compiled for
 one update rule and one of ``ENV_KINDS``, both constants that numba resolves before it
-compiles, so each loop holds its own code only, and the evaluation loops likewise. On a fresh
-cache a first call compiles FrozenLake8x8's loop in 3.5 s and Pendulum's in 4.3 s (0.3 s of
-it numba's own start); a later process loads them from the cache in 0.3 s
-(``benchmarks/compile_cost.py``).
+compiles, so each loop holds its own code only, and the evaluation loops likewise. A first
+call on a fresh cache compiles one loop; a later process loads it from the cache
+(``benchmarks/compile_cost.py`` measures both).
 """
 
 from __future__ import annotations
