@@ -101,6 +101,16 @@ def test_every_notebook_ends_with_exercises_and_checked_solutions(path):
     assert any(re.search(r"^assert ", source, flags=re.M) for source in checked)
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[path.name for path in NOTEBOOKS])
+def test_every_notebook_records_a_rollout_as_a_gif_and_shows_it(path):
+    """The series' promise: every notebook records its rollouts as GIFs (tabq.record_gif,
+    imageio underneath) into media/, and shows one in its text."""
+    code = "\n".join("".join(cell["source"]) for cell in _code_cells(path))
+    text = "\n".join("".join(c["source"]) for c in _cells(path) if c["cell_type"] == "markdown")
+    assert "tabq.record_gif(" in code, f"{path.name} records no GIF"
+    assert re.search(r"!\[[^]]*\]\(\.\./media/[\w-]+\.gif\)", text), f"{path.name} shows no GIF"
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS[:-1], ids=[path.name for path in NOTEBOOKS[:-1]])
 def test_every_next_is_a_link_to_the_next_notebook(path):
     last = "".join(_cells(path)[-1]["source"])
