@@ -39,6 +39,11 @@ __all__ = [
 
 PROBABILITY_TOLERANCE = 1e-9
 """How far from 1 the outcome probabilities of one (state, action) may sum."""
+CHAIN_BYTES = 4 * 2**20
+"""The most bytes of policy chains ``P_pi`` that :func:`policy_values` holds at once: a stack
+of policies is evaluated in blocks of at most this much, so that a block's chains stay in the
+cache through the horizon's backups (20 Taxi policies at once, 40 MB of chains, took 382 ms;
+in blocks of two, 119 ms)."""
 
 
 @dataclass(frozen=True)
@@ -249,7 +254,8 @@ def policy_values(
     Args:
         model: the MDP.
         policy: action probabilities, shape (n_states, n_actions) with rows summing to 1, or
-            a stack of policies (..., n_states, n_actions), evaluated all at once.
+            a stack of policies (..., n_states, n_actions), evaluated together in blocks of
+            at most :data:`CHAIN_BYTES` of chains (each block to its own convergence).
         gamma: the discount factor.
         horizon: if given, exactly this many steps (``V_horizon``: the expected return of an
             episode cut off after ``horizon`` steps). If None, iterate to convergence.
@@ -260,6 +266,18 @@ def policy_values(
     check_real("gamma", gamma, 0.0, 1.0)
     if horizon is not None:
         check_int("horizon", horizon, 1)
+    policies = policy.reshape(-1, *policy.shape[-2:])
+    per_block = max(1, CHAIN_BYTES // (8 * model.n_states**2))
+    blocks = [
+        _chain_values(model, policies[first : first + per_block], gamma, horizon, tolerance,
+                      max_iterations)
+        for first in range(0, len(policies), per_block)
+    ]  # fmt: skip
+    return np.concatenate(blocks).reshape(policy.shape[:-1])
+
+
+def _chain_values(model, policy, gamma, horizon, tolerance, max_iterations) -> np.ndarray:
+    """:func:`policy_values` of a stack of policies (n, n_states, n_actions), all at once."""
     reward = np.sum(policy * model.expected_reward, axis=-1)
     transition = np.einsum("...sa,sat->...st", policy, model.continue_prob)
     values = np.zeros(policy.shape[:-1])

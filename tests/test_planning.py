@@ -2,6 +2,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from tabq import planning
 from tabq.evaluation import greedy_returns
 from tabq.planning import (
     bellman_backup,
@@ -149,3 +150,29 @@ def test_one_time_bucket_is_the_stationary_greedy_return():
     assert time_bucket_greedy_return(model, q_table, 1) == pytest.approx(
         exact_greedy_return(model, q_table), abs=1e-12
     )
+
+
+@pytest.mark.parametrize("horizon, tolerance", [(100, 0.0), (None, 1e-9)])
+def test_a_stack_of_policies_is_evaluated_in_blocks_each_as_if_alone(
+    monkeypatch, horizon, tolerance
+):
+    """Blocks of at most CHAIN_BYTES of chains (here three 16-state chains), so that a large
+    model's chains stay in the cache (a block of 20 Taxi chains, 40 MB, took three times as
+    long as blocks of two). Each policy's values are those it has alone: bit for bit within a
+    horizon; without one, each block iterates until all of its policies have converged."""
+    model = tabular_model(gym.make("FrozenLake-v1"))
+    monkeypatch.setattr(planning, "CHAIN_BYTES", 3 * 8 * 16**2)
+    block_sizes = []
+    chain_values = planning._chain_values
+
+    def recorded(model, policy, *arguments):
+        block_sizes.append(len(policy))
+        return chain_values(model, policy, *arguments)
+
+    monkeypatch.setattr(planning, "_chain_values", recorded)
+    policies = greedy_policy(np.random.default_rng(0).random((2, 5, 16, 4)))
+    together = policy_values(model, policies, 0.99, horizon)
+    assert block_sizes == [3, 3, 3, 1] and together.shape == (2, 5, 16)
+    for index in np.ndindex(2, 5):
+        alone = policy_values(model, policies[index], 0.99, horizon)
+        np.testing.assert_allclose(together[index], alone, rtol=0, atol=tolerance)
