@@ -337,11 +337,8 @@ def train_runs(
     def show_progress(step, length):
         bar.update(length)
         if progress:
-            bar.set_postfix(
-                epsilon=config.epsilon(step),
-                best_test=np.max(best_scores) if test_scores else np.nan,
-                refresh=False,
-            )
+            tested = {"best_test": np.max(best_scores)} if test_scores else {}  # once a test ran
+            bar.set_postfix(epsilon=config.epsilon(step), **tested, refresh=False)
 
     step = 0
     with (

@@ -252,10 +252,11 @@ def q_learning(
                 best_score = float(keep_best(best_q_table, best_score, table, score))
             if progress and (step + 1) % PROGRESS_EVERY == 0:
                 bar.update(PROGRESS_EVERY)
+                tested = {"best_test": best_score} if test_scores else {}  # once a test ran
                 bar.set_postfix(
                     mean_return=np.mean(episode_returns[-100:]) if episode_returns else np.nan,
                     epsilon=epsilon,
-                    best_test=best_score if test_scores else np.nan,
+                    **tested,
                     refresh=False,
                 )
         bar.update(config.n_steps - bar.n)
