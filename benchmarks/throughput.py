@@ -167,26 +167,22 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
         epsilon=tabq.ExponentialDecay(1.0, 0.9999995, 0.05),
     )
     tabq.engine.train_runs(compiled_env, config, seeds=[0], progress=False)  # compile, or load
-    for n_runs in RUNS:
-
-        def run(seed, n_runs=n_runs):
-            seeds = list(range(seed, seed + n_runs))
-            tabq.engine.train_runs(compiled_env, compiled_config, seeds=seeds, progress=False)
-
-        result[f"tabq compiled R={n_runs}"] = (run, compiled_config.n_steps * n_runs)
-
-    # the same, meeting for a test every 10,000 steps (a test that takes no time): what the
-    # engine spends around the periodic tests
+    # each as R=1 and R=2, and again meeting for a test every 10,000 steps (a test that takes
+    # no time): what the engine spends around the periodic tests
     tested_config = dataclasses.replace(compiled_config, callback_freq=TEST_EVERY)
-    for n_runs in RUNS:
+    for suffix, run_config, callback in [
+        ("", compiled_config, None),
+        (", tested", tested_config, no_test),
+    ]:
+        for n_runs in RUNS:
 
-        def tested_run(seed, n_runs=n_runs):
-            seeds = list(range(seed, seed + n_runs))
-            tabq.engine.train_runs(
-                compiled_env, tested_config, seeds=seeds, callback=no_test, progress=False
-            )
+            def run(seed, n_runs=n_runs, run_config=run_config, callback=callback):
+                seeds = list(range(seed, seed + n_runs))
+                tabq.engine.train_runs(
+                    compiled_env, run_config, seeds=seeds, callback=callback, progress=False
+                )
 
-        result[f"tabq compiled R={n_runs}, tested"] = (tested_run, tested_config.n_steps * n_runs)
+            result[f"tabq compiled R={n_runs}{suffix}"] = (run, run_config.n_steps * n_runs)
 
     def in_processes(seed):
         runs = [

@@ -19,6 +19,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 from functools import partial
 
@@ -88,19 +89,16 @@ def on_threads(
     if not others:
         call(0, first, last)
         return
-    if pool is None:
-        with ThreadPoolExecutor(len(others)) as threads_of_this_call:
-            on_threads(n_items, call, stop, threads_of_this_call)
-        return
-    jobs = [pool.submit(call, block, *edges) for block, edges in enumerate(others, 1)]
-    try:
-        call(0, first, last)
-    except BaseException:
-        if stop is not None:
-            stop.set()
-        raise
-    for job in jobs:
-        job.result()
+    with ThreadPoolExecutor(len(others)) if pool is None else nullcontext(pool) as threads:
+        jobs = [threads.submit(call, block, *edges) for block, edges in enumerate(others, 1)]
+        try:
+            call(0, first, last)
+        except BaseException:
+            if stop is not None:
+                stop.set()
+            raise
+        for job in jobs:
+            job.result()
 
 
 def steps_env(env_config: EnvConfig) -> bool:

@@ -600,11 +600,11 @@ def test_an_edit_of_pcg64_alone_recompiles_the_loops_that_inline_its_generator(t
 def test_the_progress_bar_shows_a_best_test_only_once_a_test_ran(capsys, engine_name, with_test):
     """Without a periodic test the bar says nothing of one (it said best_test=nan)."""
     config = QLearningConfig(n_steps=2_000, callback_freq=1_000)
-    callback = (lambda q: np.zeros(len(q))) if with_test else None
-    if engine_name == "scalar":
-        scalar_callback = (lambda q: 0.0) if with_test else None
-        q_learning(ENVS["FrozenLake 4x4"].make(), config, seed=0, callback=scalar_callback)
+    if engine_name == "scalar":  # a test scores one table, or every run's
+        test = (lambda q_table: 0.0) if with_test else None
+        q_learning(ENVS["FrozenLake 4x4"].make(), config, seed=0, callback=test)
     else:
-        train_runs(ENVS["FrozenLake 4x4"], config, seeds=[0], callback=callback)
+        test = (lambda q_tables: np.zeros(len(q_tables))) if with_test else None
+        train_runs(ENVS["FrozenLake 4x4"], config, seeds=[0], callback=test)
     bar = capsys.readouterr().err
     assert "epsilon=" in bar and ("best_test=0" in bar) == with_test and "nan" not in bar
