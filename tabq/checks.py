@@ -41,6 +41,12 @@ def _describe(value) -> str:
     return f"{type(value).__name__} {text}"
 
 
+def _show_int(value: int) -> str:
+    """An int for a message; past 18 digits its size in bits (Python will not print an int
+    of more than 4,300 digits, and no message needs one)."""
+    return str(value) if abs(value) < 10**18 else f"an integer of {value.bit_length()} bits"
+
+
 def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:
     """``value`` as a Python int, checked to be an integer in ``[low, high]``.
 
@@ -58,7 +64,7 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
             expected = f"<= {high}"
         else:
             expected = f"in [{low}, {high}]"
-        raise ValueError(f"{name} must be an integer {expected}, got {value}")
+        raise ValueError(f"{name} must be an integer {expected}, got {_show_int(value)}")
     return value
 
 
@@ -90,17 +96,22 @@ def check_real(
 
     Raises:
         TypeError: if ``value`` is a bool or not a real number.
-        ValueError: if it is NaN, infinite or outside the interval.
+        ValueError: if it is NaN, infinite (an integer too large for a float included) or
+            outside the interval.
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {_describe(value)}")
-    value = float(value)
-    above = value > low if low_open else value >= low
-    below = value < high if high_open else value <= high
-    if not (math.isfinite(value) and above and below):
-        interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
-        raise ValueError(f"{name} must be a finite number in {interval}, got {value!r}")
-    return value
+    interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+    try:
+        number = float(value)
+    except OverflowError:  # an integer past a float's range, such as 10**400
+        shown = _show_int(int(value))
+        raise ValueError(f"{name} must be a finite number in {interval}, got {shown}") from None
+    above = number > low if low_open else number >= low
+    below = number < high if high_open else number <= high
+    if not (math.isfinite(number) and above and below):
+        raise ValueError(f"{name} must be a finite number in {interval}, got {number!r}")
+    return number
 
 
 def check_bool(name: str, value) -> bool:

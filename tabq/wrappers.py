@@ -131,13 +131,16 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
         Integer indices in ``[0, bins.n_states)``, shape ``obs.shape[:-1]``.
 
     Raises:
-        TypeError: if ``bins`` is not a :class:`BoxBins`.
+        TypeError: if ``bins`` is not a :class:`BoxBins`, or ``obs`` does not hold real
+            numbers (strings, objects, complex or bools).
         ValueError: if an observation is not of the box's dimension, or holds NaN (it has
             no bin; it is not bin 0).
     """
     if not isinstance(bins, BoxBins):
         raise TypeError(f"bins must be a tabq.BoxBins, got {type(bins).__name__}")
     obs = np.asarray(obs)
+    if obs.dtype.kind not in "iuf":
+        raise TypeError(f"an observation must hold real numbers, got dtype {obs.dtype}")
     if obs.ndim == 0 or obs.shape[-1] != bins.low.size:
         raise ValueError(
             f"expected an observation of shape ({bins.low.size},) or a batch of them, "

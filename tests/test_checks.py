@@ -206,6 +206,26 @@ def frozen_lake():
             "bins must be a tabq.BoxBins, got tuple",
         ),
         (
+            lambda: bin_indices(["0.5"], BoxBins([-1], [1], 4)),
+            TypeError,
+            "an observation must hold real numbers, got dtype <U3",
+        ),
+        (
+            lambda: bin_indices(np.array([True]), BoxBins([-1], [1], 4)),
+            TypeError,
+            "an observation must hold real numbers, got dtype bool",
+        ),
+        (
+            lambda: ExponentialDecay(factor=10**400),
+            ValueError,
+            r"schedule factor must be a finite number in \(0.0, 1.0\], got an integer of 1329 bits",
+        ),
+        (
+            lambda: QLearningConfig(n_steps=10**5000),
+            ValueError,
+            r"n_steps must be an integer in \[1, .*\], got an integer of 16610 bits",
+        ),
+        (
             lambda: bin_indices(np.zeros((5, 2)), BoxBins([-1, -1, -8], [1, 1, 8], 10)),
             ValueError,
             r"expected an observation of shape \(3,\) or a batch of them, got shape \(5, 2\)",
