@@ -6,6 +6,7 @@ import matplotlib.colors
 import matplotlib.pyplot as plt
 import numpy as np
 
+from tabq.checks import check_int
 from tabq.evaluation import bootstrap_ci
 
 __all__ = [
@@ -30,9 +31,15 @@ def _axes(ax: plt.Axes | None) -> plt.Axes:
 
 
 def rolling_mean(values: np.ndarray, window: int) -> np.ndarray:
-    """Mean of each run of ``window`` consecutive values (``len(values) - window + 1`` of them)."""
-    if window < 1:
-        raise ValueError(f"window must be >= 1, got {window}")
+    """Mean of each run of ``window`` consecutive values (``len(values) - window + 1`` of
+    them, none if there are fewer values than ``window``)::
+
+        mean_i = (values[i] + ... + values[i + window - 1]) / window
+
+    >>> rolling_mean([1.0, 2.0, 4.0, 8.0], 2)
+    array([1.5, 3. , 6. ])
+    """
+    window = check_int("window", window, 1)
     cumulative = np.cumsum(np.insert(np.asarray(values, dtype=float), 0, 0.0))
     return (cumulative[window:] - cumulative[:-window]) / window
 
@@ -46,8 +53,10 @@ def plot_learning_curve(
 ) -> plt.Axes:
     """The rolling mean of training episode returns, against the episode or, given the
     episode lengths, against the environment step at which each episode ended."""
+    if len(episode_returns) == 0:
+        raise ValueError("no learning curve without a finished episode: episode_returns is empty")
+    window = min(check_int("window", window, 1), len(episode_returns))
     ax = _axes(ax)
-    window = min(window, len(episode_returns))
     means = rolling_mean(episode_returns, window)
     if episode_lengths is None:
         x, xlabel = np.arange(window, len(episode_returns) + 1), "episode"
@@ -63,8 +72,8 @@ def plot_epsilon_schedule(
     schedule, n_steps: int, ax: plt.Axes | None = None, **plot_kwargs
 ) -> plt.Axes:
     """epsilon(t) for t = 0 .. n_steps - 1."""
+    steps = np.arange(check_int("n_steps", n_steps, 1))
     ax = _axes(ax)
-    steps = np.arange(n_steps)
     ax.plot(steps, [schedule(int(step)) for step in steps], **plot_kwargs)
     ax.set_xlabel("environment step")
     ax.set_ylabel("epsilon")
