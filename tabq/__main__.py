@@ -4,6 +4,7 @@
     python -m tabq train PRESET [--seed N] [--steps N] [--rule RULE] [--out RUN.npz]
     python -m tabq evaluate RUN.npz [--episodes N] [--seed N]
     python -m tabq record RUN.npz --gif PATH [--episodes N] [--seed N] [--downsample N]
+    python -m tabq --version
 
 Errors print one line (no traceback) and exit with status 2; Ctrl-C or SIGTERM prints
 one line, writes nothing, and exits with status 130.
@@ -21,6 +22,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from tabq import __version__
 from tabq.config import MAX_STEPS, UPDATE_RULES
 from tabq.engine import held_out_returns, steps_env
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, greedy_returns, success_rate
@@ -71,6 +73,7 @@ _seed = _integer(0, MAX_SEED, "a non-negative integer")
 
 def _parser() -> argparse.ArgumentParser:
     parser = _ArgumentParser(prog="python -m tabq", description="Tabular Q-learning, done right.")
+    parser.add_argument("--version", action="version", version=f"tabq {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
 
     commands.add_parser("presets", help="list the presets")

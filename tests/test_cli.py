@@ -1,4 +1,5 @@
 import dataclasses
+import importlib.metadata
 import json
 import os
 import signal
@@ -43,6 +44,12 @@ def test_presets_lists_every_preset_one_a_line():
     lines = result.stdout.splitlines()
     assert [line.split()[0] for line in lines] == list(PRESETS)
     assert all(len(line.split()) > 3 for line in lines)
+
+
+def test_version_is_the_installed_package_version():
+    result = tabq("--version")
+    assert result.returncode == 0
+    assert result.stdout == f"tabq {importlib.metadata.version('tabq')}\n"
 
 
 def gymnasiums_episodes(run, n_episodes, seed):
