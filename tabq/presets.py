@@ -190,8 +190,11 @@ def get_preset(name: str) -> Preset:
     """The preset called ``name``.
 
     Raises:
+        TypeError: if ``name`` is not a string.
         ValueError: for an unknown name, listing the known ones.
     """
+    if not isinstance(name, str):
+        raise TypeError(f"a preset name must be a string, got {type(name).__name__}")
     if name not in PRESETS:
         raise ValueError(f"unknown preset {str(name)[:40]!r}; known presets: {', '.join(PRESETS)}")
     return PRESETS[name]
