@@ -7,6 +7,7 @@ choice from the same random keys (see :mod:`tabq.kernels`).
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,11 +60,22 @@ def greedy_action(
     return np.lexsort((random_keys, q_values))[-1]
 
 
+MAX_SCHEDULE_STEP = 2**63 - 1
+"""The last step a schedule is defined at (the compiled engine counts steps in int64)."""
+
+
 def _check_step(step) -> None:
-    """A schedule is defined from step 0 on (before it, ``start * factor ** t`` would exceed
-    ``start``, and the linear one would rise above it)."""
-    if step < 0:
-        raise ValueError(f"a schedule's step must be >= 0, got {step}")
+    """A schedule is defined at the integer steps from 0 on (before 0, ``start * factor ** t``
+    would exceed ``start``, and the linear one would rise above it). ``operator.index``, not
+    :func:`tabq.checks.check_int`, because a schedule is called every step of the scalar loop
+    and this costs a sixth as much (about 90 against 530 ns here); ``check_int`` then words
+    the error."""
+    try:
+        index = operator.index(step)
+    except TypeError:
+        index = None
+    if index is None or isinstance(step, bool) or not 0 <= index <= MAX_SCHEDULE_STEP:
+        check_int("a schedule's step", step, 0, MAX_SCHEDULE_STEP)  # raises, with its message
 
 
 def _check_start_and_floor(schedule) -> None:

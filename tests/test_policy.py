@@ -101,8 +101,25 @@ def test_random_ties_off_is_np_argmax(rng):
 def test_a_schedule_refuses_a_negative_step(schedule):
     # before step 0 both formulas rise above their start (the linear one gave 1.09 at -1)
     assert schedule(0) == 1.0
-    with pytest.raises(ValueError, match="a schedule's step must be >= 0, got -1"):
+    with pytest.raises(
+        ValueError, match=r"a schedule's step must be an integer in \[0, .*\], got -1"
+    ):
         schedule(-1)
+
+
+@pytest.mark.parametrize("schedule", [ExponentialDecay(), LinearDecay()])
+@pytest.mark.parametrize(
+    "step, error, message",
+    [
+        (1.5, TypeError, "a schedule's step must be an integer, got float 1.5"),
+        (True, TypeError, "a schedule's step must be an integer, got bool True"),
+        (10**400, ValueError, "got an integer of 1329 bits"),  # 0.99995 ** 10**400 overflowed
+    ],
+)
+def test_a_schedule_is_defined_at_integer_steps_only(schedule, step, error, message):
+    assert schedule(np.int64(2**63 - 1)) == schedule.floor
+    with pytest.raises(error, match=message):
+        schedule(step)
 
 
 @pytest.mark.parametrize("q_values", [np.zeros((16, 4)), np.zeros(0), np.float64(1.0)])
