@@ -252,6 +252,27 @@ def test_time_buckets_encode_the_elapsed_time():
     for step in range(1, 100):
         obs, *_ = env.step(0)  # LEFT: stays on tile 0
         assert obs == time_bucket(step, 100, 4) == min(3, step * 4 // 100)
+    obs, _ = env.reset()
+    assert obs == 0 * 4 + 0  # a reset restarts the clock
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version")
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: gym.make("FrozenLake8x8-v1"),
+        lambda: DiscreteActions(
+            DiscretizeBox(AngleFeatures(gym.make("Pendulum-v1")), bins=(5, 5)),
+            gaussian_kernel_torques(4, sigma=0.3),
+        ),
+    ],
+    ids=["FrozenLake8x8", "wrapped Pendulum"],
+)
+def test_time_buckets_pass_the_env_checker(make):
+    env = TimeBuckets(make(), n_buckets=4)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and obs % 4 == 0  # the first bucket
 
 
 def test_time_buckets_need_a_time_limit_and_discrete_states():
