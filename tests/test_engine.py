@@ -92,6 +92,9 @@ ENVS = {
     "Maximization bias, 10 actions": EnvConfig(MAXIMIZATION_BIAS_ID, {"n_actions": 10}),
     "Pendulum, angle bins": get_preset("pendulum").env,
     "Pendulum, the blog's bins": get_preset("pendulum-blog").env,
+    "Pendulum, angle bins, time buckets": dataclasses.replace(
+        get_preset("pendulum").env, time_buckets=4
+    ),
 }
 
 
