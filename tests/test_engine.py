@@ -448,7 +448,16 @@ def tables_with_and_without_ties(env_config, n_tables):
     return q_tables
 
 
-@pytest.mark.parametrize("name", ["FrozenLake 8x8", "Pendulum, angle bins", "Taxi, rainy"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "FrozenLake 8x8",
+        "FrozenLake 4x4, time buckets",
+        "Pendulum, angle bins",
+        "Pendulum, angle bins, time buckets",
+        "Taxi, rainy",
+    ],
+)
 def test_held_out_returns_are_gymnasiums_own_episodes(name):
     env_config = ENVS[name]
     env, q_tables = env_config.make(), tables_with_and_without_ties(env_config, 2)
