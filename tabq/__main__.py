@@ -203,7 +203,8 @@ def _record(args: argparse.Namespace) -> None:
         args.seed,
         downsample=args.downsample,
     )
-    print(f"wrote {args.gif}: {args.episodes} episodes, {n_frames} frames")
+    episodes = "1 episode" if args.episodes == 1 else f"{args.episodes} episodes"
+    print(f"wrote {args.gif}: {episodes}, {n_frames} frames")
 
 
 class _Terminated(BaseException):

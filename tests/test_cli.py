@@ -82,7 +82,12 @@ def test_train_evaluate_record_end_to_end(tmp_path):
 
     recorded = tabq("record", run_path, "--gif", gif_path, "--episodes", 1)
     assert recorded.returncode == 0, recorded.stderr
-    assert iio.imread(gif_path, index=None).shape[1:3] == (256, 256)  # FrozenLake's render
+    frames = iio.imread(gif_path, index=None)
+    assert frames.shape[1:3] == (256, 256)  # FrozenLake's render
+    # the GIF may merge identical frames (an agent against a wall): it holds at most as many
+    n_frames = int(recorded.stdout.split(", ")[-1].split()[0])
+    assert recorded.stdout == f"wrote {gif_path}: 1 episode, {n_frames} frames\n"
+    assert 2 <= len(frames) <= n_frames
     halved = tabq("record", run_path, "--gif", gif_path, "--episodes", 1, "--downsample", 2)
     assert halved.returncode == 0, halved.stderr
     assert iio.imread(gif_path, index=None).shape[1:3] == (128, 128)
