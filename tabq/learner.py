@@ -68,7 +68,8 @@ def td_target(reward, next_max_q, ends_bootstrap, gamma: float):
 
     Every update rule shares it; they differ in the value of s' they pass as ``next_max_q``
     (see the module docstring). Works on Python scalars and on numpy arrays of any matching
-    shape.
+    shape. It checks nothing: it is the arithmetic of every step, and :class:`QLearningConfig`
+    checks ``gamma`` once, when it is made.
 
     >>> td_target(1.0, 0.5, False, 0.9), td_target(1.0, 0.5, True, 0.9)
     (1.45, 1.0)
@@ -115,6 +116,8 @@ def td_update(q_value, target, alpha: float):
     """Move Q(s, a) a fraction alpha of the way to the target::
 
         Q(s, a) <- Q(s, a) + alpha * (target - Q(s, a))
+
+    Like :func:`td_target` it checks nothing (``QLearningConfig`` checks alpha).
 
     >>> td_update(0.5, 1.0, 0.1)
     0.55
