@@ -17,6 +17,7 @@ from tabq.config import UPDATE_RULES
 from tabq.evaluation import EVALUATION_SEED, greedy_returns
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.presets import PRESETS, get_preset
+from tabq.recording import record_frames
 from tabq.runs import RUN_FORMAT, load_run, save_run
 
 
@@ -84,9 +85,9 @@ def test_train_evaluate_record_end_to_end(tmp_path):
     assert recorded.returncode == 0, recorded.stderr
     frames = iio.imread(gif_path, index=None)
     assert frames.shape[1:3] == (256, 256)  # FrozenLake's render
-    # the GIF may merge identical frames (an agent against a wall): it holds at most as many
-    n_frames = int(recorded.stdout.split(", ")[-1].split()[0])
+    n_frames = len(record_frames(run.make_env(render_mode="rgb_array"), run.q_table, 1))
     assert recorded.stdout == f"wrote {gif_path}: 1 episode, {n_frames} frames\n"
+    # the GIF may merge identical frames (an agent against a wall): it holds at most as many
     assert 2 <= len(frames) <= n_frames
     halved = tabq("record", run_path, "--gif", gif_path, "--episodes", 1, "--downsample", 2)
     assert halved.returncode == 0, halved.stderr
