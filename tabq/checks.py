@@ -25,6 +25,7 @@ import numpy as np
 __all__ = [
     "check_bool",
     "check_callback",
+    "check_choice",
     "check_discrete_env",
     "check_fields",
     "check_int",
@@ -123,6 +124,28 @@ def check_bool(name: str, value) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name} must be true or false, got {_describe(value)}")
     return bool(value)
+
+
+def check_choice(name: str, value, choices: tuple[str | None, ...]) -> str | None:
+    """``value`` checked to be one of ``choices``: strings, and None where None is one.
+
+    >>> check_choice("engine", 3, ("scalar", "compiled"))
+    Traceback (most recent call last):
+    ...
+    TypeError: engine must be one of scalar, compiled, got int 3
+
+    Raises:
+        TypeError: if ``value`` is not a string (nor an allowed None).
+        ValueError: if it is a string not in ``choices``.
+    """
+    if value is None and None in choices:
+        return None
+    expected = f"{name} must be one of {', '.join(map(str, choices))}"
+    if not isinstance(value, str):
+        raise TypeError(f"{expected}, got {_describe(value)}")
+    if value not in choices:
+        raise ValueError(f"{expected}, got {value[:80]!r}")
+    return value
 
 
 def check_callback(callback) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from tabq.checks import check_bool, check_fields, check_int, check_real
+from tabq.checks import check_bool, check_choice, check_fields, check_int, check_real
 from tabq.envs import EnvConfig
 from tabq.policy import ExponentialDecay, LinearDecay
 
@@ -73,13 +73,7 @@ class QLearningConfig:
             )
         check_bool("random_ties", self.random_ties)
         check_bool("truncation_is_terminal", self.truncation_is_terminal)
-        if not isinstance(self.update_rule, str):
-            raise TypeError(f"update_rule must be a string, got {type(self.update_rule).__name__}")
-        if self.update_rule not in UPDATE_RULES:
-            raise ValueError(
-                f"update_rule must be one of {', '.join(UPDATE_RULES)}, "
-                f"got {str(self.update_rule)[:40]!r}"
-            )
+        check_choice("update_rule", self.update_rule, UPDATE_RULES)
 
     def alpha_at(self, step: int) -> float:
         """The learning rate of step ``step``: ``alpha``, or ``alpha(step)`` for a schedule."""
@@ -109,11 +103,7 @@ class QLearningConfig:
 def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay:
     """The schedule a config file stores for ``name``, as ``{"kind": ..., fields}``."""
     schedule = dict(data)
-    kind = schedule.pop("kind", None)
-    if not isinstance(kind, str) or kind not in SCHEDULES:  # (a JSON list is unhashable)
-        raise ValueError(
-            f"{name} kind must be one of {', '.join(SCHEDULES)}, got {str(kind)[:40]!r}"
-        )
+    kind = check_choice(f"{name} kind", schedule.pop("kind", None), tuple(SCHEDULES))
     return SCHEDULES[kind](**check_fields(SCHEDULES[kind], schedule, kind))
 
 
@@ -132,10 +122,7 @@ class CheckpointTest:
     """episodes per test for "episodes", steps per test for "blog"."""
 
     def __post_init__(self) -> None:
-        if self.kind is not None and self.kind not in TEST_KINDS:
-            raise ValueError(
-                f"test kind must be one of {TEST_KINDS} or None, got {str(self.kind)[:40]!r}"
-            )
+        check_choice("test kind", self.kind, (*TEST_KINDS, None))
         check_int("test length", self.length, 1, 1_000_000)
 
     @classmethod
@@ -177,8 +164,7 @@ class Preset:
                 raise TypeError(
                     f"preset {name} must be a {cls.__name__}, got {type(value).__name__}"
                 )
-        if self.engine not in ENGINES:
-            raise ValueError(f"engine must be one of {ENGINES}, got {str(self.engine)[:40]!r}")
+        check_choice("engine", self.engine, ENGINES)
         check_int("n_envs", self.n_envs, 1, 1_000_000)
         if self.engine == "scalar" and self.n_envs != 1:
             raise ValueError(f"the scalar engine runs one env, got n_envs={self.n_envs}")

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 
-from tabq.checks import check_bool, check_fields, check_int, check_real
+from tabq.checks import check_bool, check_choice, check_fields, check_int, check_real
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import (
     AngleFeatures,
@@ -64,7 +64,7 @@ MAX_TABLE_ENTRIES = 10_000_000
 """The largest Q-table, n_states * n_actions entries (80 MB of float64)."""
 
 _FROZEN_LAKE_KWARGS = {
-    "map_name": lambda value: _check_choice("map_name", value, ("4x4", "8x8")),
+    "map_name": lambda value: check_choice("map_name", value, ("4x4", "8x8")),
     "desc": lambda value: _check_map(value),
     "is_slippery": lambda value: check_bool("is_slippery", value),
     "success_rate": lambda value: check_real("success_rate", value, 0.0, 1.0),
@@ -88,12 +88,6 @@ _ALLOWED_KWARGS = {
     MAXIMIZATION_BIAS_ID: {"n_actions": lambda value: check_int("n_actions", value, 2, 1_000)},
     "Pendulum-v1": {"g": lambda value: check_real("g", value, 0.0, 100.0, low_open=True)},
 }
-
-
-def _check_choice(name: str, value, choices: tuple) -> str:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
-    return value
 
 
 def _check_map(desc) -> list[str]:
@@ -173,12 +167,7 @@ class EnvConfig:
     (:class:`tabq.wrappers.TimeBuckets`), or None."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.id, str):
-            raise TypeError(f"env id must be a string, got {type(self.id).__name__}")
-        if self.id not in SUPPORTED_ENV_IDS:
-            raise ValueError(
-                f"env id must be one of {', '.join(SUPPORTED_ENV_IDS)}, got {self.id[:80]!r}"
-            )
+        check_choice("env id", self.id, SUPPORTED_ENV_IDS)
         if self.id not in gym.registry:
             raise ValueError(f"{self.id} is not registered in gymnasium {gym.__version__}")
         set_field = object.__setattr__  # frozen: normalise lists from JSON into tuples

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tabq.checks import check_bool, check_int, check_real
-from tabq.config import QLearningConfig
+from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.engine import EpisodeTest, held_out_returns
 from tabq.engine import train_runs as train_runs_on_engine
 from tabq.envs import EnvConfig
@@ -247,6 +247,21 @@ def frozen_lake():
             lambda: ExactTest(frozen_lake(), gamma=5.0),
             ValueError,
             r"gamma must be a finite number in \[0.0, 1.0\], got 5.0",
+        ),
+        (
+            lambda: CheckpointTest(kind=3),
+            TypeError,
+            "test kind must be one of exact, episodes, blog, None, got int 3",
+        ),
+        (
+            lambda: CheckpointTest(kind="lucky"),
+            ValueError,
+            "test kind must be one of exact, episodes, blog, None, got 'lucky'",
+        ),
+        (
+            lambda: Preset("p", "d", EnvConfig("FrozenLake-v1"), QLearningConfig(), engine=[]),
+            TypeError,
+            r"engine must be one of scalar, compiled, got list \[\]",
         ),
         (
             lambda: angle_features(np.array([1.0, 0.0])),

@@ -229,5 +229,5 @@ def test_double_q_learning_updates_one_table_valued_by_the_other(seed):
 def test_an_unknown_update_rule_is_refused():
     with pytest.raises(ValueError, match="update_rule must be one of q-learning, sarsa"):
         QLearningConfig(update_rule="td-lambda")
-    with pytest.raises(TypeError, match="update_rule must be a string, got int"):
+    with pytest.raises(TypeError, match="update_rule must be one of q-learning, .*, got int 3"):
         QLearningConfig(update_rule=3)

@@ -277,13 +277,17 @@ def env_with(preset, **changes) -> dict:
 @pytest.mark.parametrize(
     "env_changes, error, message",
     [
-        ({"id": None}, TypeError, "env id must be a string, got NoneType"),
-        ({"id": ["FrozenLake-v1"]}, TypeError, "env id must be a string, got list"),
+        ({"id": None}, TypeError, "env id must be one of FrozenLake-v1, .*, got NoneType None"),
+        ({"id": ["FrozenLake-v1"]}, TypeError, r"env id must be one of .*, got list \['Froz"),
         ({"id": "this:FrozenLake-v1"}, ValueError, "env id must be one of"),
         ({"id": "CartPole-v1"}, ValueError, "env id must be one of"),
         ({"id": "FrozenLake-v0"}, ValueError, "env id must be one of"),
         ({"id": "ALE/Pong-v5"}, ValueError, "env id must be one of"),
-        ({"kwargs": {"map_name": None}}, ValueError, "map_name must be one of 4x4, 8x8, got None"),
+        (
+            {"kwargs": {"map_name": None}},
+            TypeError,
+            "map_name must be one of 4x4, 8x8, got NoneType",
+        ),
         (
             {"kwargs": {"is_slippery": "no"}},
             TypeError,
@@ -334,14 +338,15 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
     [
         ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str"),
         ({"n_steps": True}, TypeError, "n_steps must be an integer, got bool"),
-        ({"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}}, ValueError, "epsilon kind"),
+        ({"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}}, TypeError, "epsilon kind"),
         ({"epsilon": {"kind": "exponential", "n_steps": 3}}, ValueError, "unknown fields"),
         (
             {"epsilon": {"kind": ["linear"]}},
-            ValueError,
-            r"epsilon kind must be one of .*\['linear'\]",
+            TypeError,
+            r"epsilon kind must be one of .*, got list \['linear'\]",
         ),
-        ({"alpha": {"kind": {}}}, ValueError, "alpha kind must be one of exponential, linear, got"),
+        ({"alpha": {"kind": {}}}, TypeError, "alpha kind must be one of exponential, linear, got"),
+        ({"alpha": {"kind": "cosine"}}, ValueError, "alpha kind must be one of .*, got 'cosine'"),
         ({"gamma": float("nan")}, ValueError, "gamma must be a finite number"),
     ],
 )
