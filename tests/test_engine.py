@@ -308,18 +308,29 @@ def test_the_blocks_threads_start_once_for_all_the_tests(monkeypatch):
 
 
 def test_when_the_calling_threads_block_fails_the_other_stops_at_its_next_chunk(monkeypatch):
-    """Ctrl-C lands in the calling thread, block 0's: block 1 ends within a few of its 10,000
-    chunks instead of training them all."""
+    """Ctrl-C lands in the calling thread, block 0's: block 1 ends at the chunk after the
+    one that saw the engine's stop event set, instead of training all 10,000. Block 1 holds
+    its second chunk until the event is set, so that how the threads are scheduled (a busy
+    machine once let block 1 take 118 chunks first) cannot change the count."""
     config = QLearningConfig(n_steps=10_000_000, callback_freq=10_000_000)
+    stops = []
+    original_on_threads = engine.on_threads
+
+    def on_threads(n_items, call, stop=None, pool=None):
+        stops.append(stop)
+        original_on_threads(n_items, call, stop, pool)
 
     def before_chunk(first_run, chunks):
         if first_run == 0:
             raise KeyboardInterrupt
+        if chunks[1] == 2:
+            stops[0].wait(timeout=10)
 
+    monkeypatch.setattr(engine, "on_threads", on_threads)
     chunks = counted_chunks(monkeypatch, config, before_chunk)
     with pytest.raises(KeyboardInterrupt):
         train_runs(ENVS["FrozenLake 4x4"], config, seeds=[0, 1], progress=False)
-    assert chunks[0] == 1 and chunks[1] < 100
+    assert len(stops) == 1 and chunks[0] == 1 and chunks[1] <= 2
 
 
 def test_on_the_cliff_q_learning_walks_the_edge_and_sarsa_earns_more_on_the_way():
