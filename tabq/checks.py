@@ -31,6 +31,7 @@ __all__ = [
     "check_int",
     "check_q_table",
     "check_real",
+    "check_real_array",
     "check_seeds",
 ]
 
@@ -102,17 +103,32 @@ def check_real(
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {_describe(value)}")
-    interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+    within = f" in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+    if math.isinf(low) and math.isinf(high):  # no bounds to name
+        within = ""
     try:
         number = float(value)
     except OverflowError:  # an integer past a float's range, such as 10**400
         shown = _show_int(int(value))
-        raise ValueError(f"{name} must be a finite number in {interval}, got {shown}") from None
+        raise ValueError(f"{name} must be a finite number{within}, got {shown}") from None
     above = number > low if low_open else number >= low
     below = number < high if high_open else number <= high
     if not (math.isfinite(number) and above and below):
-        raise ValueError(f"{name} must be a finite number in {interval}, got {number!r}")
+        raise ValueError(f"{name} must be a finite number{within}, got {number!r}")
     return number
+
+
+def check_real_array(what: str, values) -> np.ndarray:
+    """``values`` as a numpy array, checked to hold real numbers (ints or floats, of any
+    precision); strings, objects, complex numbers and bools are refused.
+
+    Raises:
+        TypeError: otherwise, naming the dtype that came.
+    """
+    array = np.asarray(values)
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"{what} must hold real numbers, got dtype {array.dtype}")
+    return array
 
 
 def check_bool(name: str, value) -> bool:

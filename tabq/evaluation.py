@@ -54,9 +54,11 @@ def greedy_returns(
     (3,)
 
     Raises:
-        ValueError: if ``n_episodes < 1`` or the Q-table does not fit the env.
+        ValueError: if ``n_episodes < 1``, the seed is negative or the Q-table does not fit
+            the env.
     """
     n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
+    seed = check_int("seed", seed, 0)
     check_q_table(q_table, check_discrete_env(env))
     rng = np.random.default_rng(seed)
     returns = np.zeros(n_episodes)
@@ -115,6 +117,7 @@ def bootstrap_ci(
     """
     check_real("confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
     check_int("n_resamples", n_resamples, 1, 1_000_000)
+    seed = check_int("seed", seed, 0)
     values = np.asarray(values, dtype=float)
     if values.ndim < 1 or len(values) < 2:
         raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {len(values)}")

@@ -44,6 +44,7 @@ def record_frames(
     check_q_table(q_table, check_discrete_env(env))
     n_episodes = check_int("n_episodes", n_episodes, 1)
     downsample = check_int("downsample", downsample, 1)
+    seed = check_int("seed", seed, 0)
     limit = time_limit(env)
     if limit is None:
         raise ValueError("recording needs an env with a time limit: an episode must end")

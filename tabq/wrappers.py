@@ -14,7 +14,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 
-from tabq.checks import check_env, check_int, check_real
+from tabq.checks import check_env, check_int, check_real, check_real_array
 
 __all__ = [
     "AngleFeatures",
@@ -64,13 +64,14 @@ class BoxBins:
         extra_top_bin: reproduce the blog's off-by-one (see above).
 
     Raises:
-        ValueError: if a bound is not finite, ``low >= high``, or the bins are not positive
-            integers matching the number of dimensions, or their product passes int64.
+        TypeError: if the bounds do not hold real numbers or a bin count is not an integer.
+        ValueError: if a bound is not finite, ``low >= high``, a bin count is below 1, the
+            counts do not match the number of dimensions, or their product passes int64.
     """
 
     def __init__(self, low, high, bins: int | Sequence[int], extra_top_bin: bool = False):
-        self.low = np.asarray(low, dtype=np.float64).ravel()
-        self.high = np.asarray(high, dtype=np.float64).ravel()
+        self.low = check_real_array("low", low).astype(np.float64).ravel()
+        self.high = check_real_array("high", high).astype(np.float64).ravel()
         if self.low.shape != self.high.shape:
             raise ValueError(f"low and high differ in shape: {self.low.shape}, {self.high.shape}")
         if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high))):
@@ -81,16 +82,10 @@ class BoxBins:
         if np.any(self.low >= self.high):
             raise ValueError(f"low must be below high, got low={self.low}, high={self.high}")
         n_dims = self.low.size
-        if isinstance(bins, (int, np.integer)):
-            bins_tuple = (bins,) * n_dims
-        elif isinstance(bins, (Sequence, np.ndarray)):
-            bins_tuple = tuple(bins)
+        if isinstance(bins, (Sequence, np.ndarray)) and not isinstance(bins, str):
+            bins_tuple = tuple(check_int("bins", n, 1) for n in bins)
         else:
-            raise ValueError(f"bins must be positive integers, got {bins!r}")
-        if any(
-            isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1 for n in bins_tuple
-        ):
-            raise ValueError(f"bins must be positive integers, got {bins_tuple}")
+            bins_tuple = (check_int("bins", bins, 1),) * n_dims
         if len(bins_tuple) != n_dims:
             raise ValueError(
                 f"bins must give one count per observation dimension ({n_dims}), "
@@ -138,9 +133,7 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
     """
     if not isinstance(bins, BoxBins):
         raise TypeError(f"bins must be a tabq.BoxBins, got {type(bins).__name__}")
-    obs = np.asarray(obs)
-    if obs.dtype.kind not in "iuf":
-        raise TypeError(f"an observation must hold real numbers, got dtype {obs.dtype}")
+    obs = check_real_array("an observation", obs)
     if obs.ndim == 0 or obs.shape[-1] != bins.low.size:
         raise ValueError(
             f"expected an observation of shape ({bins.low.size},) or a batch of them, "
@@ -159,7 +152,7 @@ def _box_bins(space: gym.Space, bins, low=None, high=None, extra_top_bin=False) 
     if not isinstance(space, gym.spaces.Box):
         raise TypeError(f"binning needs a Box observation space, got {space}")
     bounds = []
-    for given, default in ((low, space.low), (high, space.high)):
+    for name, given, default in (("low", low, space.low), ("high", high, space.high)):
         bound = np.array(default, dtype=np.float64).ravel()
         if given is not None:
             override = np.array(given, dtype=object).ravel()
@@ -167,7 +160,7 @@ def _box_bins(space: gym.Space, bins, low=None, high=None, extra_top_bin=False) 
                 raise ValueError(f"bounds need {bound.size} entries (None keeps one), got {given}")
             for d, value in enumerate(override):
                 if value is not None:
-                    bound[d] = float(value)
+                    bound[d] = check_real(name, value)
         bounds.append(bound)
     return BoxBins(bounds[0], bounds[1], bins, extra_top_bin)
 
@@ -236,9 +229,10 @@ def angle_features(obs: np.ndarray) -> np.ndarray:
     Works on one observation (3,) and on a batch (..., 3).
 
     Raises:
+        TypeError: if ``obs`` does not hold real numbers.
         ValueError: if the last axis does not hold the three of them.
     """
-    obs = np.asarray(obs, dtype=np.float32)
+    obs = check_real_array("an observation", obs).astype(np.float32, copy=False)
     if obs.ndim == 0 or obs.shape[-1] != 3:
         raise ValueError(f"expected (cos, sin, velocity) on the last axis, got shape {obs.shape}")
     features = np.empty((*obs.shape[:-1], 2), dtype=np.float32)
@@ -284,7 +278,7 @@ class AngleFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
 def _action_table(space: gym.Space, actions) -> np.ndarray:
     if not isinstance(space, gym.spaces.Box):
         raise TypeError(f"a discrete action set needs a Box action space, got {space}")
-    table = np.asarray(actions, dtype=space.dtype).reshape(-1, *space.shape)
+    table = check_real_array("actions", actions).astype(space.dtype).reshape(-1, *space.shape)
     if len(table) < 2:
         raise ValueError(f"a discrete action set needs at least 2 actions, got {len(table)}")
     outside = ~np.all(
@@ -357,13 +351,6 @@ def time_bucket(elapsed_steps, max_episode_steps: int, n_buckets: int):
     return np.minimum(n_buckets - 1, np.asarray(elapsed_steps) * n_buckets // max_episode_steps)
 
 
-def _check_buckets(n_buckets, max_episode_steps) -> None:
-    if isinstance(n_buckets, bool) or not isinstance(n_buckets, (int, np.integer)) or n_buckets < 1:
-        raise ValueError(f"n_buckets must be a positive integer, got {n_buckets!r}")
-    if max_episode_steps is None:
-        raise ValueError("time buckets need an env with a time limit (max_episode_steps)")
-
-
 class TimeBuckets(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Add the elapsed time, in ``n_buckets`` slices of the time limit, to a Discrete state::
 
@@ -381,14 +368,16 @@ class TimeBuckets(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
 
     def __init__(self, env: gym.Env, n_buckets: int):
         self.max_episode_steps = time_limit(check_env(env))
-        _check_buckets(n_buckets, self.max_episode_steps)
+        if self.max_episode_steps is None:
+            raise ValueError("time buckets need an env with a time limit (max_episode_steps)")
+        n_buckets = check_int("n_buckets", n_buckets, 1, self.max_episode_steps)
         if not isinstance(env.observation_space, gym.spaces.Discrete):
             raise TypeError(
                 f"time buckets need a Discrete observation space, got {env.observation_space}"
             )
         gym.utils.RecordConstructorArgs.__init__(self, n_buckets=n_buckets)
         gym.ObservationWrapper.__init__(self, env)
-        self.n_buckets = int(n_buckets)
+        self.n_buckets = n_buckets
         self.elapsed_steps = 0
         self.observation_space = gym.spaces.Discrete(env.observation_space.n * self.n_buckets)
 

@@ -264,6 +264,48 @@ def frozen_lake():
             r"engine must be one of scalar, compiled, got list \[\]",
         ),
         (
+            lambda: BoxBins(["-1"], [1.0], 4),
+            TypeError,
+            "low must hold real numbers, got dtype <U2",
+        ),
+        (
+            lambda: DiscreteActions(gym.make("Pendulum-v1"), ["-2", "2"]),
+            TypeError,
+            "actions must hold real numbers, got dtype <U2",
+        ),
+        (
+            lambda: DiscreteActions(gym.make("Pendulum-v1"), [True, False]),
+            TypeError,
+            "actions must hold real numbers, got dtype bool",
+        ),
+        (
+            lambda: angle_features(["1", "0", "0"]),
+            TypeError,
+            "an observation must hold real numbers, got dtype <U1",
+        ),
+        (
+            lambda: gaussian_kernel_torques(mu=float("nan")),
+            ValueError,
+            "mu must be a finite number, got nan$",  # no interval when there is no bound
+        ),
+        (
+            lambda: greedy_returns(frozen_lake(), np.zeros((16, 4)), 3, seed=-3),
+            ValueError,
+            "seed must be an integer >= 0, got -3",
+        ),
+        (
+            lambda: bootstrap_ci(np.zeros(4), seed=1.5),
+            TypeError,
+            "seed must be an integer, got float 1.5",
+        ),
+        (
+            lambda: record_frames(
+                gym.make("FrozenLake-v1", render_mode="rgb_array"), np.zeros((16, 4)), seed=None
+            ),
+            TypeError,
+            "seed must be an integer, got NoneType None",
+        ),
+        (
             lambda: angle_features(np.array([1.0, 0.0])),
             ValueError,
             r"expected \(cos, sin, velocity\) on the last axis, got shape \(2,\)",

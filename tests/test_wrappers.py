@@ -83,10 +83,13 @@ def test_bounds_can_be_overridden_per_dimension():
 @pytest.mark.parametrize(
     "kwargs, error, message",
     [
-        ({"bins": (0, 10, 10)}, ValueError, r"bins must be positive integers, got \(0, 10, 10\)"),
+        ({"bins": (0, 10, 10)}, ValueError, "bins must be an integer >= 1, got 0"),
         ({"bins": (10, 10)}, ValueError, r"one count per observation dimension \(3\), got 2"),
-        ({"bins": 2.5}, ValueError, "bins must be positive integers"),
-        ({"bins": 10, "low": [None, None, -np.inf]}, ValueError, "finite bounds"),
+        ({"bins": 2.5}, TypeError, "bins must be an integer, got float 2.5"),
+        ({"bins": (10, True, 10)}, TypeError, "bins must be an integer, got bool True"),
+        ({"bins": "10"}, TypeError, "bins must be an integer, got str '10'"),
+        ({"bins": 10, "low": [None, None, -np.inf]}, ValueError, "low must be a finite number"),
+        ({"bins": 10, "high": [None, "1", None]}, TypeError, "high must be a real number, got str"),
         (
             {"bins": 2**21},  # (2^21)^3 = 2^63 states: int64 strides and counts would wrap
             ValueError,
@@ -278,7 +281,9 @@ def test_time_buckets_pass_the_env_checker(make):
 def test_time_buckets_need_a_time_limit_and_discrete_states():
     with pytest.raises(ValueError, match="need an env with a time limit"):
         TimeBuckets(gym.make("FrozenLake-v1", max_episode_steps=None).unwrapped, n_buckets=4)
-    with pytest.raises(ValueError, match="n_buckets must be a positive integer, got 0"):
+    with pytest.raises(ValueError, match=r"n_buckets must be an integer in \[1, 100\], got 0"):
         TimeBuckets(gym.make("FrozenLake-v1"), n_buckets=0)
+    with pytest.raises(TypeError, match="n_buckets must be an integer, got float 4.0"):
+        TimeBuckets(gym.make("FrozenLake-v1"), n_buckets=4.0)
     with pytest.raises(TypeError, match="Discrete observation space"):
         TimeBuckets(gym.make("Pendulum-v1"), n_buckets=4)
