@@ -45,14 +45,27 @@ def greedy_action(
         The chosen action's index.
 
     Raises:
-        ValueError: if ``q_values`` is not one non-empty row (a whole Q-table, say).
+        TypeError: if ``rng`` is neither a Generator nor an array.
+        ValueError: if ``q_values`` is not one non-empty row (a whole Q-table, say), or the
+            keys are not one per action.
     """
     q_values = np.asarray(q_values)
     if q_values.ndim != 1 or q_values.size == 0:
         raise ValueError(
             f"q_values must be one state's Q-values, shape (n_actions,), got shape {q_values.shape}"
         )
-    random_keys = rng.random(q_values.shape) if isinstance(rng, np.random.Generator) else rng
+    if isinstance(rng, np.random.Generator):
+        random_keys = rng.random(q_values.shape)
+    elif not isinstance(rng, np.ndarray):
+        raise TypeError(
+            f"rng must be a numpy Generator or an array of keys, got {type(rng).__name__}"
+        )
+    elif rng.shape != q_values.shape:
+        raise ValueError(
+            f"expected one random key per action, shape {q_values.shape}, got {rng.shape}"
+        )
+    else:
+        random_keys = rng
     if not random_ties:
         return np.argmax(q_values)
     # lexsort orders by its last key first (Q), then by the random key: the last position

@@ -18,7 +18,7 @@ from tabq.planning import (
     time_bucket_greedy_return,
     value_iteration,
 )
-from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
 from tabq.wrappers import (
@@ -304,6 +304,16 @@ def frozen_lake():
             ),
             TypeError,
             "seed must be an integer, got NoneType None",
+        ),
+        (
+            lambda: greedy_action(np.zeros(4), None),
+            TypeError,
+            "rng must be a numpy Generator or an array of keys, got NoneType",
+        ),
+        (
+            lambda: greedy_action(np.zeros(4), np.zeros(3)),
+            ValueError,
+            r"expected one random key per action, shape \(4,\), got \(3,\)",
         ),
         (
             lambda: angle_features(np.array([1.0, 0.0])),
