@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from tabq.checks import check_bool, check_choice, check_fields, check_int, check_real
 from tabq.envs import EnvConfig
+from tabq.evaluation import MAX_TEST_LENGTH
 from tabq.policy import ExponentialDecay, LinearDecay
 
 __all__ = ["ENGINES", "TEST_KINDS", "UPDATE_RULES", "CheckpointTest", "Preset", "QLearningConfig"]
@@ -65,7 +66,9 @@ class QLearningConfig:
             set_field(self, "alpha", check_real("alpha", self.alpha, 0.0, 1.0, low_open=True))
         set_field(self, "gamma", check_real("gamma", self.gamma, 0.0, 1.0))
         set_field(self, "n_steps", check_int("n_steps", self.n_steps, 1, MAX_STEPS))
-        set_field(self, "callback_freq", check_int("callback_freq", self.callback_freq, 1))
+        set_field(
+            self, "callback_freq", check_int("callback_freq", self.callback_freq, 1, MAX_STEPS)
+        )
         if not isinstance(self.epsilon, (ExponentialDecay, LinearDecay)):
             raise TypeError(
                 "epsilon must be an ExponentialDecay or a LinearDecay, "
@@ -123,7 +126,7 @@ class CheckpointTest:
 
     def __post_init__(self) -> None:
         check_choice("test kind", self.kind, (*TEST_KINDS, None))
-        check_int("test length", self.length, 1, 1_000_000)
+        check_int("test length", self.length, 1, MAX_TEST_LENGTH)
 
     @classmethod
     def from_dict(cls, data) -> CheckpointTest:

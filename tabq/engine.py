@@ -28,7 +28,14 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from tabq import kernels
-from tabq.checks import check_callback, check_discrete_env, check_int, check_q_table, check_seeds
+from tabq.checks import (
+    check_bool,
+    check_callback,
+    check_discrete_env,
+    check_int,
+    check_q_table,
+    check_seeds,
+)
 from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
@@ -260,6 +267,7 @@ def train_runs(
     seeds = check_seeds(seeds)
     n_envs = check_int("n_envs", n_envs, 1, 100_000)
     check_callback(callback)
+    check_bool("progress", progress)
     model = env_model(env_config)
     n_runs, n_steps = len(seeds), config.n_steps
 

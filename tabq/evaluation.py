@@ -23,6 +23,7 @@ from tabq.policy import greedy_action
 __all__ = [
     "EVALUATION_SEED",
     "MAX_EVALUATION_EPISODES",
+    "MAX_TEST_LENGTH",
     "TEST_SEED",
     "bootstrap_ci",
     "BlogTest",
@@ -39,6 +40,8 @@ TEST_SEED = 2_000_003
 """Periodic tests during training of seed ``s`` use ``TEST_SEED + s``: apart from both."""
 MAX_EVALUATION_EPISODES = 1_000_000
 """The most episodes one evaluation plays (their returns are held in memory)."""
+MAX_TEST_LENGTH = 1_000_000
+"""The longest periodic test: episodes for an episode test, steps for the blog's."""
 
 
 def greedy_returns(
@@ -174,7 +177,7 @@ class BlogTest:
 
     def __init__(self, env: gym.Env, n_steps: int = 1_000, seed: int = EVALUATION_SEED):
         check_discrete_env(env)
-        check_int("n_steps", n_steps, 1)
+        check_int("n_steps", n_steps, 1, MAX_TEST_LENGTH)
         check_int("seed", seed, 0)
         self.env, self.n_steps, self.seed = env, n_steps, seed
         self._rng = np.random.default_rng(seed)

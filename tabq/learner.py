@@ -41,7 +41,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
-from tabq.checks import check_callback, check_discrete_env, check_int
+from tabq.checks import check_bool, check_callback, check_discrete_env, check_int
 from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.evaluation import keep_best
 from tabq.policy import greedy_action
@@ -175,6 +175,7 @@ def q_learning(
         raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
     seed = check_int("seed", seed, 0)
     check_callback(callback)
+    check_bool("progress", progress)
     rng = np.random.default_rng(seed)
     rule = config.update_rule
     q_table = np.zeros((n_states, n_actions))

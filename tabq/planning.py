@@ -163,6 +163,18 @@ def _check_model(model) -> None:
         )
 
 
+def _check_tables(q_table, shape: tuple[int, int] | None = None, note: str = "") -> None:
+    """One Q-table or a stack of them, (..., n_states, n_actions), finite, and ending in
+    ``shape`` where one is given."""
+    if not isinstance(q_table, np.ndarray):
+        raise TypeError(f"a Q-table must be a numpy array, got {type(q_table).__name__}")
+    if q_table.ndim < 2 or q_table.size == 0 or shape not in (None, q_table.shape[-2:]):
+        expected = "(n_states, n_actions)" if shape is None else str(shape)
+        raise ValueError(f"Q-table must have shape {expected}{note}, got {q_table.shape}")
+    if not np.all(np.isfinite(q_table)):
+        raise ValueError("Q-table holds NaN or infinite values")
+
+
 def bellman_backup(model: TabularModel, values: np.ndarray, gamma: float) -> np.ndarray:
     """One backup: ``Q(s, a) = r(s, a) + gamma * sum_s' continue_prob(s, a, s') V(s')``.
 
@@ -232,7 +244,11 @@ def greedy_policy(q_table: np.ndarray) -> np.ndarray:
 
     This is exactly the policy that :func:`tabq.policy.greedy_action` samples from. Works on
     one table (n_states, n_actions) and on a stack (..., n_states, n_actions).
+
+    Raises:
+        TypeError, ValueError: if ``q_table`` is not a finite table or stack of them.
     """
+    _check_tables(q_table)
     is_best = q_table == q_table.max(axis=-1, keepdims=True)
     return is_best / is_best.sum(axis=-1, keepdims=True)
 
@@ -304,13 +320,7 @@ def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float =
         ValueError: if the Q-table's shape does not match the model, or it holds NaN.
     """
     _check_model(model)
-    if not isinstance(q_table, np.ndarray):
-        raise TypeError(f"a Q-table must be a numpy array, got {type(q_table).__name__}")
-    expected_shape = (model.n_states, model.n_actions)
-    if q_table.shape[-2:] != expected_shape:
-        raise ValueError(f"Q-table must have shape {expected_shape}, got {q_table.shape}")
-    if not np.all(np.isfinite(q_table)):
-        raise ValueError("Q-table holds NaN or infinite values")
+    _check_tables(q_table, (model.n_states, model.n_actions))
     values = policy_values(model, greedy_policy(q_table), gamma, horizon=model.horizon)
     returns = values @ model.initial_distribution
     return float(returns) if q_table.ndim == 2 else returns
@@ -331,11 +341,10 @@ def time_bucket_greedy_return(
     if model.horizon is None:
         raise ValueError("a time-aware policy needs a model with a time limit")
     check_int("n_buckets", n_buckets, 1, model.horizon)
-    if q_table.shape[-2:] != (model.n_states * n_buckets, model.n_actions):
-        raise ValueError(
-            f"Q-table must have shape ({model.n_states * n_buckets}, {model.n_actions}) for "
-            f"{n_buckets} time buckets, got {q_table.shape}"
-        )
+    _check_tables(
+        q_table, (model.n_states * n_buckets, model.n_actions), f" for {n_buckets} time buckets"
+    )
+    check_real("gamma", gamma, 0.0, 1.0)
     stacked = q_table.reshape(*q_table.shape[:-2], model.n_states, n_buckets, model.n_actions)
     policies = greedy_policy(np.moveaxis(stacked, -2, 0))  # (n_buckets, ..., S, A)
     values = np.zeros(policies.shape[1:-1])

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tabq.checks import check_int, check_real
+from tabq.checks import check_bool, check_int, check_real
 
 __all__ = ["ExponentialDecay", "LinearDecay", "greedy_action"]
 
@@ -45,7 +45,8 @@ def greedy_action(
         The chosen action's index.
 
     Raises:
-        TypeError: if ``rng`` is neither a Generator nor an array.
+        TypeError: if ``rng`` is neither a Generator nor an array, or ``random_ties`` is not
+            a bool.
         ValueError: if ``q_values`` is not one non-empty row (a whole Q-table, say), or the
             keys are not one per action.
     """
@@ -66,7 +67,7 @@ def greedy_action(
         )
     else:
         random_keys = rng
-    if not random_ties:
+    if not check_bool("random_ties", random_ties):
         return np.argmax(q_values)
     # lexsort orders by its last key first (Q), then by the random key: the last position
     # holds the maximizer with the largest key, so each tied action wins with equal chance

@@ -8,7 +8,7 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 
-from tabq.checks import check_discrete_env, check_int, check_q_table, check_real
+from tabq.checks import check_discrete_env, check_env, check_int, check_q_table, check_real
 from tabq.evaluation import EVALUATION_SEED, greedy_episode
 from tabq.files import write_atomically
 from tabq.wrappers import time_limit
@@ -37,7 +37,7 @@ def record_frames(
             ``n_episodes < 1``, or the episodes' frames (downsampled) could take more than
             :data:`MAX_RECORDING_BYTES`; checked on the first frame, before any step.
     """
-    if env.render_mode != "rgb_array":
+    if check_env(env).render_mode != "rgb_array":
         raise ValueError(
             f'recording needs an env made with render_mode="rgb_array", got {env.render_mode!r}'
         )

@@ -14,7 +14,7 @@ import gymnasium as gym
 import numba
 import numpy as np
 
-from tabq.checks import check_env, check_int, check_real, check_real_array
+from tabq.checks import check_bool, check_env, check_int, check_real, check_real_array
 
 __all__ = [
     "AngleFeatures",
@@ -99,7 +99,7 @@ class BoxBins:
                 f"bins need a finite high - low and a finite bins / (high - low), got high - "
                 f"low = {width.tolist()} for bins {bins_tuple}"
             )
-        self.extra_top_bin = bool(extra_top_bin)
+        self.extra_top_bin = check_bool("extra_top_bin", extra_top_bin)
         self.bins = tuple(int(n) + self.extra_top_bin for n in bins_tuple)
         n_states = math.prod(self.bins)  # Python ints: the true product, before int64 wraps
         if n_states >= 2**63:

@@ -13,6 +13,7 @@ from tabq.evaluation import BlogTest, ExactTest, bootstrap_ci, greedy_returns
 from tabq.learner import q_learning
 from tabq.planning import (
     exact_greedy_return,
+    greedy_policy,
     optimal_return,
     tabular_model,
     time_bucket_greedy_return,
@@ -314,6 +315,59 @@ def frozen_lake():
             lambda: greedy_action(np.zeros(4), np.zeros(3)),
             ValueError,
             r"expected one random key per action, shape \(4,\), got \(3,\)",
+        ),
+        (lambda: greedy_policy(None), TypeError, "a Q-table must be a numpy array, got NoneType"),
+        (
+            lambda: greedy_policy(np.zeros(4)),
+            ValueError,
+            r"Q-table must have shape \(n_states, n_actions\), got \(4,\)",
+        ),
+        (
+            lambda: time_bucket_greedy_return(tabular_model(frozen_lake()), [[0.0] * 4] * 64, 4),
+            TypeError,
+            "a Q-table must be a numpy array, got list",
+        ),
+        (
+            lambda: time_bucket_greedy_return(
+                tabular_model(frozen_lake()), np.zeros((64, 4)), 4, 2
+            ),
+            ValueError,
+            r"gamma must be a finite number in \[0.0, 1.0\], got 2.0",
+        ),
+        (
+            lambda: record_frames(None, np.zeros((16, 4))),
+            TypeError,
+            r"env must be a gymnasium.Env \(gymnasium.make\(...\)\), got NoneType",
+        ),
+        (
+            lambda: BoxBins([0.0], [1.0], 4, extra_top_bin="yes"),
+            TypeError,
+            "extra_top_bin must be true or false, got str 'yes'",
+        ),
+        (
+            lambda: BlogTest(frozen_lake(), n_steps=10**30),
+            ValueError,
+            r"n_steps must be an integer in \[1, 1000000\], got an integer of 100 bits",
+        ),
+        (
+            lambda: q_learning(frozen_lake(), QLearningConfig(n_steps=10), seed=0, progress=None),
+            TypeError,
+            "progress must be true or false, got NoneType None",
+        ),
+        (
+            lambda: train_runs(get_preset("frozenlake"), [0], progress="no"),
+            TypeError,
+            "progress must be true or false, got str 'no'",
+        ),
+        (
+            lambda: greedy_action(np.zeros(4), np.zeros(4), random_ties=None),
+            TypeError,
+            "random_ties must be true or false, got NoneType None",
+        ),
+        (
+            lambda: QLearningConfig(callback_freq=10**13),
+            ValueError,
+            r"callback_freq must be an integer in \[1, 1000000000000\], got 10000000000000",
         ),
         (
             lambda: angle_features(np.array([1.0, 0.0])),

@@ -132,7 +132,7 @@ def test_an_all_zero_start_finds_the_goal_only_with_random_ties(random_ties, rea
         ({"n_steps": 0}, ValueError, r"n_steps must be an integer in \[1, 1000000000000\], got 0"),
         ({"n_steps": 2.5}, TypeError, "n_steps must be an integer, got float 2.5"),
         ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str '0.1'"),
-        ({"callback_freq": 0}, ValueError, "callback_freq must be an integer >= 1, got 0"),
+        ({"callback_freq": 0}, ValueError, r"callback_freq must be an integer in \[1, .*\], got 0"),
         (
             {"alpha": LinearDecay(0.5, 0.0, 100)},
             ValueError,
