@@ -16,7 +16,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from tabq.checks import check_discrete_env, check_int, check_q_table, check_real
+from tabq.checks import check_discrete_env, check_int, check_q_table, check_real, check_real_array
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import greedy_action
 
@@ -121,9 +121,10 @@ def bootstrap_ci(
     check_real("confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
     check_int("n_resamples", n_resamples, 1, 1_000_000)
     seed = check_int("seed", seed, 0)
-    values = np.asarray(values, dtype=float)
+    values = check_real_array("values", values).astype(float)
     if values.ndim < 1 or len(values) < 2:
-        raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {len(values)}")
+        n_seeds = len(values) if values.ndim else "a single number"
+        raise ValueError(f"a bootstrap over seeds needs at least 2 seeds, got {n_seeds}")
     if not np.all(np.isfinite(values)):
         raise ValueError("a bootstrap over seeds needs finite values, got NaN or infinite ones")
     rng = np.random.default_rng(seed)
@@ -152,7 +153,25 @@ def keep_best(best_q_table: np.ndarray, best_score, q_table: np.ndarray, score):
 
     Returns:
         The new best score(s): ``max(best_score, score)``, NaN ignored.
+
+    Raises:
+        TypeError, ValueError: if the tables are not float arrays of one shape, or the
+            scores not real numbers, one per table.
     """
+    if not (isinstance(best_q_table, np.ndarray) and best_q_table.dtype.kind == "f"):
+        raise TypeError(
+            f"best_q_table must be a float numpy array, got {type(best_q_table).__name__}"
+        )
+    runs_shape = best_q_table.shape[:-2]
+    if np.shape(q_table) != best_q_table.shape:
+        raise ValueError(
+            f"q_table must have best_q_table's shape {best_q_table.shape}, got {np.shape(q_table)}"
+        )
+    for name, value in (("best_score", best_score), ("score", score)):
+        if check_real_array(name, value).shape != runs_shape:
+            raise ValueError(
+                f"{name} must have shape {runs_shape}, one per table, got {np.shape(value)}"
+            )
     improved = np.asarray(score > best_score)
     np.copyto(best_q_table, q_table, where=improved[..., None, None])
     return np.where(improved, score, best_score)

@@ -175,6 +175,14 @@ def _check_tables(q_table, shape: tuple[int, int] | None = None, note: str = "")
         raise ValueError("Q-table holds NaN or infinite values")
 
 
+def _check_iterations(horizon, tolerance, max_iterations) -> None:
+    """At most ``max_iterations`` backups, a horizon's included; a tolerance of at least 0."""
+    check_int("max_iterations", max_iterations, 1)
+    if horizon is not None:
+        check_int("horizon", horizon, 1, max_iterations)
+    check_real("tolerance", tolerance, 0.0)
+
+
 def bellman_backup(model: TabularModel, values: np.ndarray, gamma: float) -> np.ndarray:
     """One backup: ``Q(s, a) = r(s, a) + gamma * sum_s' continue_prob(s, a, s') V(s')``.
 
@@ -203,14 +211,14 @@ def value_iteration(
         horizon: if given, run exactly this many backups: ``Q_horizon`` is then the optimal
             value with ``horizon`` steps left (the optimum may depend on the time left). If
             None, iterate until no value moves by more than ``tolerance``.
+        max_iterations: the most backups, a horizon's included.
 
     Returns:
         The Q-table, shape (n_states, n_actions).
     """
     _check_model(model)
     check_real("gamma", gamma, 0.0, 1.0)
-    if horizon is not None:
-        check_int("horizon", horizon, 1)
+    _check_iterations(horizon, tolerance, max_iterations)
     q_table = np.zeros_like(model.expected_reward)
     if horizon is not None:
         for _ in range(horizon):
@@ -280,8 +288,7 @@ def policy_values(
         The values, shape (..., n_states).
     """
     check_real("gamma", gamma, 0.0, 1.0)
-    if horizon is not None:
-        check_int("horizon", horizon, 1)
+    _check_iterations(horizon, tolerance, max_iterations)
     policies = policy.reshape(-1, *policy.shape[-2:])
     per_block = max(1, CHAIN_BYTES // (8 * model.n_states**2))
     blocks = [

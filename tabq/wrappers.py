@@ -157,7 +157,9 @@ def _box_bins(space: gym.Space, bins, low=None, high=None, extra_top_bin=False) 
         if given is not None:
             override = np.array(given, dtype=object).ravel()
             if override.size != bound.size:
-                raise ValueError(f"bounds need {bound.size} entries (None keeps one), got {given}")
+                raise ValueError(
+                    f"{name} needs {bound.size} entries (None keeps the space's), got {given!r}"
+                )
             for d, value in enumerate(override):
                 if value is not None:
                     bound[d] = check_real(name, value)

@@ -9,7 +9,7 @@ from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.engine import EpisodeTest, held_out_returns
 from tabq.engine import train_runs as train_runs_on_engine
 from tabq.envs import EnvConfig
-from tabq.evaluation import BlogTest, ExactTest, bootstrap_ci, greedy_returns
+from tabq.evaluation import BlogTest, ExactTest, bootstrap_ci, greedy_returns, keep_best
 from tabq.learner import q_learning
 from tabq.planning import (
     exact_greedy_return,
@@ -102,7 +102,7 @@ def frozen_lake():
         (
             lambda: value_iteration(tabular_model(frozen_lake()), 0.9, horizon=-5),
             ValueError,
-            "horizon must be an integer >= 1, got -5",
+            r"horizon must be an integer in \[1, 1000000\], got -5",
         ),
         (
             lambda: bootstrap_ci(np.ones(3), n_resamples=0),
@@ -368,6 +368,46 @@ def frozen_lake():
             lambda: QLearningConfig(callback_freq=10**13),
             ValueError,
             r"callback_freq must be an integer in \[1, 1000000000000\], got 10000000000000",
+        ),
+        (
+            lambda: bootstrap_ci(3.0),
+            ValueError,
+            "a bootstrap over seeds needs at least 2 seeds, got a single number",
+        ),
+        (
+            lambda: bootstrap_ci(["a", "b"]),
+            TypeError,
+            "values must hold real numbers, got dtype <U1",
+        ),
+        (
+            lambda: keep_best(np.zeros((2, 16, 4)), np.zeros(2), np.zeros((16, 4)), np.ones(2)),
+            ValueError,
+            r"q_table must have best_q_table's shape \(2, 16, 4\), got \(16, 4\)",
+        ),
+        (
+            lambda: keep_best(np.zeros((2, 16, 4)), np.zeros(2), np.zeros((2, 16, 4)), 1.0),
+            ValueError,
+            r"score must have shape \(2,\), one per table, got \(\)",
+        ),
+        (
+            lambda: keep_best(np.zeros((16, 4)), None, np.zeros((16, 4)), 1.0),
+            TypeError,
+            "best_score must hold real numbers, got dtype object",
+        ),
+        (
+            lambda: keep_best([[0.0] * 4] * 16, 0.0, np.zeros((16, 4)), 1.0),
+            TypeError,
+            "best_q_table must be a float numpy array, got list",
+        ),
+        (
+            lambda: value_iteration(tabular_model(frozen_lake()), 0.9, horizon=10**30),
+            ValueError,
+            r"horizon must be an integer in \[1, 1000000\], got an integer of 100 bits",
+        ),
+        (
+            lambda: value_iteration(tabular_model(frozen_lake()), 0.9, tolerance=-1.0),
+            ValueError,
+            r"tolerance must be a finite number in \[0.0, inf\], got -1.0",
         ),
         (
             lambda: angle_features(np.array([1.0, 0.0])),
