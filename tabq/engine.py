@@ -108,9 +108,18 @@ def on_threads(
             job.result()
 
 
+def _check_env_config(env_config) -> None:
+    if not isinstance(env_config, EnvConfig):
+        raise TypeError(
+            "the compiled engine takes an env recipe, tabq.EnvConfig (a preset's .env), "
+            f"got {type(env_config).__name__}"
+        )
+
+
 def steps_env(env_config: EnvConfig) -> bool:
     """Whether the compiled engine steps the env ``env_config`` builds: every env tabq
     supports, but a Taxi with a fickle passenger (its extra random draws are not compiled)."""
+    _check_env_config(env_config)
     return not env_config.kwargs.get("fickle_passenger", False)
 
 
@@ -123,11 +132,7 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
         ValueError: for a Taxi with a fickle passenger (its extra random draws are not
             compiled).
     """
-    if not isinstance(env_config, EnvConfig):
-        raise TypeError(
-            "the compiled engine takes an env recipe, tabq.EnvConfig (a preset's .env), "
-            f"got {type(env_config).__name__}"
-        )
+    _check_env_config(env_config)
     env = env_config.make()
     n_states, n_actions = check_discrete_env(env)
     common = {

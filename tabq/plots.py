@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import matplotlib.axes
 import matplotlib.colors
 import matplotlib.pyplot as plt
 import numpy as np
 
-from tabq.checks import check_int
+from tabq.checks import check_int, check_real, check_real_array
 from tabq.evaluation import bootstrap_ci
 
 __all__ = [
@@ -26,8 +27,22 @@ FROZENLAKE_ARROWS = {0: (-1, 0), 1: (0, -1), 2: (1, 0), 3: (0, 1)}
 LEFT, DOWN, RIGHT, UP."""
 
 
+MAX_SCHEDULE_POINTS = 10_000_000
+"""The most steps :func:`plot_epsilon_schedule` evaluates its schedule at, one by one."""
+
+
 def _axes(ax: plt.Axes | None) -> plt.Axes:
+    if ax is not None and not isinstance(ax, matplotlib.axes.Axes):
+        raise TypeError(f"ax must be a matplotlib Axes or None, got {type(ax).__name__}")
     return plt.subplots()[1] if ax is None else ax
+
+
+def _series(name: str, values) -> np.ndarray:
+    """``values`` as a 1-D float array of real numbers."""
+    values = check_real_array(name, values).astype(float)
+    if values.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional, got shape {values.shape}")
+    return values
 
 
 def rolling_mean(values: np.ndarray, window: int) -> np.ndarray:
@@ -40,7 +55,7 @@ def rolling_mean(values: np.ndarray, window: int) -> np.ndarray:
     array([1.5, 3. , 6. ])
     """
     window = check_int("window", window, 1)
-    cumulative = np.cumsum(np.insert(np.asarray(values, dtype=float), 0, 0.0))
+    cumulative = np.cumsum(np.insert(_series("values", values), 0, 0.0))
     return (cumulative[window:] - cumulative[:-window]) / window
 
 
@@ -53,8 +68,16 @@ def plot_learning_curve(
 ) -> plt.Axes:
     """The rolling mean of training episode returns, against the episode or, given the
     episode lengths, against the environment step at which each episode ended."""
+    episode_returns = _series("episode_returns", episode_returns)
     if len(episode_returns) == 0:
         raise ValueError("no learning curve without a finished episode: episode_returns is empty")
+    if episode_lengths is not None:
+        episode_lengths = _series("episode_lengths", episode_lengths)
+        if len(episode_lengths) != len(episode_returns):
+            raise ValueError(
+                f"episode_lengths must give one length per episode ({len(episode_returns)}), "
+                f"got {len(episode_lengths)}"
+            )
     window = min(check_int("window", window, 1), len(episode_returns))
     ax = _axes(ax)
     means = rolling_mean(episode_returns, window)
@@ -72,7 +95,11 @@ def plot_epsilon_schedule(
     schedule, n_steps: int, ax: plt.Axes | None = None, **plot_kwargs
 ) -> plt.Axes:
     """epsilon(t) for t = 0 .. n_steps - 1."""
-    steps = np.arange(check_int("n_steps", n_steps, 1))
+    if not callable(schedule):
+        raise TypeError(
+            f"schedule must be callable (an epsilon schedule), got {type(schedule).__name__}"
+        )
+    steps = np.arange(check_int("n_steps", n_steps, 1, MAX_SCHEDULE_POINTS))
     ax = _axes(ax)
     ax.plot(steps, [schedule(int(step)) for step in steps], **plot_kwargs)
     ax.set_xlabel("environment step")
@@ -90,13 +117,16 @@ def plot_frozenlake_policy(
         desc: the map, ``env.unwrapped.desc`` (rows of bytes such as b"SFFF").
         q_table: shape (n_rows * n_cols, 4).
     """
-    ax = _axes(ax)
     tiles = np.asarray(desc).astype(str)
+    if tiles.ndim != 2:
+        raise ValueError(f"desc must be a map, rows of tiles, got shape {tiles.shape}")
     n_rows, n_cols = tiles.shape
+    q_table = check_real_array("q_table", q_table)
     if q_table.shape != (n_rows * n_cols, 4):
         raise ValueError(
             f"Q-table must have shape {(n_rows * n_cols, 4)} for this map, got {q_table.shape}"
         )
+    ax = _axes(ax)
     values = q_table.max(axis=1).reshape(n_rows, n_cols)
     image = ax.imshow(values, cmap="viridis", vmin=0.0, vmax=max(values.max(), 1e-9))
     plt.colorbar(image, ax=ax, fraction=0.046, pad=0.04, label="max_a Q(s, a)")
@@ -152,8 +182,16 @@ def plot_cliffwalking_paths(
     >>> ax.get_legend_handles_labels()[1]
     ['edge']
     """
-    ax = _axes(ax)
+    if not isinstance(paths, dict) or not paths:
+        raise TypeError(f"paths must be a non-empty dict of label: states, got {paths!r:.60}")
     n_rows, n_cols = CLIFFWALKING_SHAPE
+    for label, path in paths.items():
+        states = check_real_array(f"path {label!r}", path)
+        if states.ndim != 1 or not np.all((states >= 0) & (states < n_rows * n_cols)):
+            raise ValueError(
+                f"path {label!r} must list states 0 to {n_rows * n_cols - 1}, got {path!r:.60}"
+            )
+    ax = _axes(ax)
     cells = np.zeros(CLIFFWALKING_SHAPE)
     cells[n_rows - 1, 1 : n_cols - 1] = 1.0
     ax.imshow(cells, cmap="Greys", vmin=0.0, vmax=1.6)
@@ -185,6 +223,12 @@ def plot_gaussian_kernel(
 ) -> plt.Axes:
     """The blog's kernel ``amplitude * exp(-0.5 * ((x - mu) / sigma)^2)`` on x in [-1, 1]
     (``n_points`` points, as the blog's figure), one curve per sigma."""
+    sigmas = [check_real("sigma", sigma, 0.0, low_open=True) for sigma in _series("sigmas", sigmas)]
+    if not sigmas:
+        raise ValueError("sigmas must hold at least one sigma, got none")
+    amplitude = check_real("amplitude", amplitude)
+    mu = check_real("mu", mu)
+    n_points = check_int("n_points", n_points, 2, 10_000)
     ax = _axes(ax)
     x = np.linspace(-1.0, 1.0, n_points)
     for sigma in sigmas:
@@ -205,8 +249,11 @@ def plot_torque_set(
     torques, ax: plt.Axes | None = None, label: str | None = None, y: float = 0.0
 ) -> plt.Axes:
     """A torque set as points on the torque axis (one row per call, at height ``y``)."""
+    torques = _series("torques", torques)
+    if torques.size == 0:
+        raise ValueError("torques must hold at least one torque, got none")
+    y = check_real("y", y)
     ax = _axes(ax)
-    torques = np.asarray(torques)
     ax.plot(torques, np.full(len(torques), y), "o", label=label)
     ax.axvline(0.0, color="grey", lw=0.5)
     ax.set_xlabel("torque")
@@ -219,7 +266,7 @@ def plot_pendulum_map(
     bins: tuple[int, int],
     ax: plt.Axes | None = None,
     title: str | None = None,
-    label: str = "",
+    label: str | None = None,
     cmap: str | matplotlib.colors.Colormap = "viridis",
     **imshow_kwargs,
 ) -> plt.Axes:
@@ -231,8 +278,18 @@ def plot_pendulum_map(
             ``torques[q_table.argmax(1)]``, a state value ``q_table.max(1)``, a visit count.
         bins: (n_angle_bins, n_velocity_bins).
     """
+    if not (isinstance(bins, (tuple, list)) and len(bins) == 2):
+        raise TypeError(f"bins must be (n_angle_bins, n_velocity_bins), got {bins!r:.60}")
+    n_angles, n_velocities = (check_int("bins", n, 1) for n in bins)
+    values = _series("values", values)
+    if values.size != n_angles * n_velocities:
+        raise ValueError(
+            f"values must hold one value per bin, {n_angles} x {n_velocities}, got {values.size}"
+        )
+    if not isinstance(cmap, (str, matplotlib.colors.Colormap)):
+        raise TypeError(f"cmap must be a colormap or its name, got {type(cmap).__name__}")
     ax = _axes(ax)
-    grid = np.asarray(values, dtype=float).reshape(bins).T  # rows: velocity, columns: angle
+    grid = values.reshape(n_angles, n_velocities).T  # rows: velocity, columns: angle
     image = ax.imshow(
         grid,
         origin="lower",
@@ -267,9 +324,15 @@ def plot_band(
         values: one row per seed, shape (n_seeds, n_points).
         confidence: of the band, by :func:`tabq.evaluation.bootstrap_ci` over the seeds.
     """
-    ax = _axes(ax)
-    values = np.asarray(values, dtype=float)
+    values = check_real_array("values", values).astype(float)
+    x = _series("x", x)
+    if values.ndim != 2 or values.shape[1] != len(x):
+        raise ValueError(
+            f"values must have one row per seed and one column per x, (n_seeds, {len(x)}), "
+            f"got shape {values.shape}"
+        )
     low, high = bootstrap_ci(values, confidence)
+    ax = _axes(ax)
     (line,) = ax.plot(x, values.mean(axis=0), label=label, **plot_kwargs)
     ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, lw=0)
     return ax

@@ -1,7 +1,7 @@
-"""Every public function and class of tabq, each parameter in turn given a value of the wrong
-kind: it refuses it with a TypeError or a ValueError, never another error (an AttributeError
-from deep inside), and accepts None only where None is the parameter's default or in its
-declared type.
+"""Every public function and class of tabq, tabq.engine and tabq.plots, each parameter in
+turn given a value of the wrong kind: it refuses it with a TypeError or a ValueError, never
+another error (an AttributeError from deep inside), and accepts None only where None is the
+parameter's default or in its declared type.
 
 The messages themselves are specified one by one in ``test_checks.py``; this is the sweep
 that finds the parameter nobody thought to check.
@@ -13,10 +13,12 @@ import signal
 import warnings
 
 import gymnasium as gym
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
 import tabq
+from tabq import engine, plots
 
 WRONG_VALUES = {
     "None": None,
@@ -182,6 +184,56 @@ def valid_calls(tmp_path):
                 best_test_score=0.5,
             ),
         ),
+        "engine.train_runs": (
+            engine.train_runs,
+            dict(
+                env_config=preset.env, config=tabq.QLearningConfig(n_steps=100), seeds=[0],
+                n_envs=2, callback=None, progress=False,
+            ),
+        ),
+        "engine.EpisodeTest": (
+            engine.EpisodeTest,
+            dict(env_config=preset.env, n_episodes=3, seeds=[0]),
+        ),
+        "engine.BlogTestRuns": (
+            engine.BlogTestRuns,
+            dict(env_config=preset.env, n_steps=10, seeds=[0]),
+        ),
+        "engine.env_model": (engine.env_model, dict(env_config=preset.env)),
+        "engine.steps_env": (engine.steps_env, dict(env_config=preset.env)),
+        "plots.plot_band": (
+            plots.plot_band,
+            dict(x=np.arange(3), values=np.zeros((4, 3)), ax=None, label="a", confidence=0.9),
+        ),
+        "plots.plot_cliffwalking_paths": (
+            plots.plot_cliffwalking_paths,
+            dict(paths={"edge": [36, 24, 25]}, ax=None, title="t"),
+        ),
+        "plots.plot_epsilon_schedule": (
+            plots.plot_epsilon_schedule,
+            dict(schedule=tabq.ExponentialDecay(), n_steps=100, ax=None),
+        ),
+        "plots.plot_frozenlake_policy": (
+            plots.plot_frozenlake_policy,
+            dict(desc=frozen_lake().unwrapped.desc, q_table=q_table, ax=None, title="t"),
+        ),
+        "plots.plot_gaussian_kernel": (
+            plots.plot_gaussian_kernel,
+            dict(sigmas=(0.2, 0.4), amplitude=2.0, mu=0.0, n_points=20, ax=None),
+        ),
+        "plots.plot_learning_curve": (
+            plots.plot_learning_curve,
+            dict(episode_returns=np.zeros(200), episode_lengths=np.ones(200), window=10, ax=None),
+        ),
+        "plots.plot_pendulum_map": (
+            plots.plot_pendulum_map,
+            dict(values=np.zeros(12), bins=(3, 4), ax=None, title="t", label="l", cmap="viridis"),
+        ),
+        "plots.plot_torque_set": (
+            plots.plot_torque_set,
+            dict(torques=[-1.0, 1.0], ax=None, label="l", y=0.0),
+        ),
+        "plots.rolling_mean": (plots.rolling_mean, dict(values=np.zeros(10), window=3)),
         "record_gif": (
             tabq.record_gif,
             dict(
@@ -194,11 +246,18 @@ def valid_calls(tmp_path):
 
 
 def public_callables():
-    return sorted(
-        name
-        for name in tabq.__all__
-        if callable(getattr(tabq, name)) and not inspect.ismodule(getattr(tabq, name))
-    )
+    """The callables of ``tabq.__all__``, and those of engine's and plots' ``__all__`` that
+    the package does not export itself, as "engine.train_runs"."""
+    exported = {id(getattr(tabq, name)) for name in tabq.__all__}
+    names = [name for name in tabq.__all__ if callable(getattr(tabq, name))]
+    for module in (engine, plots):
+        prefix = module.__name__.removeprefix("tabq.")
+        names += [
+            f"{prefix}.{name}"
+            for name in module.__all__
+            if callable(getattr(module, name)) and id(getattr(module, name)) not in exported
+        ]
+    return sorted(name for name in names if not inspect.ismodule(getattr(tabq, name, None)))
 
 
 def test_every_public_callable_is_swept_or_says_why_not(tmp_path):
@@ -211,8 +270,14 @@ def test_every_public_callable_is_swept_or_says_why_not(tmp_path):
 def test_a_wrong_argument_gets_a_type_or_value_error_and_nothing_else(tmp_path, name):
     call, arguments = valid_calls(tmp_path)[name]
     parameters = inspect.signature(call).parameters
-    assert set(arguments) == set(parameters) - {"changes"}, "the valid call gives every parameter"
+    keywords = {
+        "changes",
+        "plot_kwargs",
+        "imshow_kwargs",
+    }  # passed on, to a preset or to matplotlib
+    assert set(arguments) == set(parameters) - keywords, "the valid call gives every parameter"
     call(**arguments)
+    plt.close("all")
     wrong = []
     for parameter, (label, value) in (
         (parameter, wrong_value) for parameter in arguments for wrong_value in WRONG_VALUES.items()
@@ -228,6 +293,8 @@ def test_a_wrong_argument_gets_a_type_or_value_error_and_nothing_else(tmp_path, 
             except Exception as error:  # what this test is for
                 wrong.append(f"{parameter}={label}: {type(error).__name__}: {error}")
                 continue
+            finally:
+                plt.close("all")
         declared = parameters[parameter]
         if value is None and declared.default is not None and "None" not in declared.annotation:
             wrong.append(f"{parameter}=None accepted, though neither its default nor its type")

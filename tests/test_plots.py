@@ -4,7 +4,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from tabq.plots import plot_band, plot_epsilon_schedule, plot_learning_curve, rolling_mean
+from tabq.plots import (
+    plot_band,
+    plot_cliffwalking_paths,
+    plot_epsilon_schedule,
+    plot_gaussian_kernel,
+    plot_learning_curve,
+    plot_pendulum_map,
+    rolling_mean,
+)
 from tabq.policy import ExponentialDecay
 
 
@@ -52,6 +60,38 @@ def test_band_draws_the_mean_over_seeds():
             lambda: plot_epsilon_schedule(ExponentialDecay(), 2.5),
             TypeError,
             "n_steps must be an integer, got float 2.5",
+        ),
+        (
+            lambda: plot_epsilon_schedule(ExponentialDecay(), 10, ax="left"),
+            TypeError,
+            "ax must be a matplotlib Axes or None, got str",
+        ),
+        (
+            lambda: rolling_mean(None, 2),
+            TypeError,
+            "values must hold real numbers, got dtype object",
+        ),
+        (
+            lambda: plot_learning_curve(np.zeros(5), np.ones(4)),
+            ValueError,
+            r"episode_lengths must give one length per episode \(5\), got 4",
+        ),
+        (
+            lambda: plot_band([1, 2, 3], np.zeros(3)),
+            ValueError,
+            r"values must have one row per seed and one column per x, \(n_seeds, 3\), got "
+            r"shape \(3,\)",
+        ),
+        (
+            lambda: plot_cliffwalking_paths({"edge": [36, 48]}),
+            ValueError,
+            "path 'edge' must list states 0 to 47, got",
+        ),
+        (lambda: plot_gaussian_kernel(()), ValueError, "sigmas must hold at least one sigma"),
+        (
+            lambda: plot_pendulum_map(np.zeros(11), (3, 4)),
+            ValueError,
+            "values must hold one value per bin, 3 x 4, got 11",
         ),
     ],
 )
