@@ -182,8 +182,10 @@ def plot_cliffwalking_paths(
     >>> ax.get_legend_handles_labels()[1]
     ['edge']
     """
-    if not isinstance(paths, dict) or not paths:
-        raise TypeError(f"paths must be a non-empty dict of label: states, got {paths!r:.60}")
+    if not isinstance(paths, dict):
+        raise TypeError(f"paths must be a dict of label: states, got {type(paths).__name__}")
+    if not paths:
+        raise ValueError("paths must hold at least one path, got none")
     n_rows, n_cols = CLIFFWALKING_SHAPE
     for label, path in paths.items():
         states = check_real_array(f"path {label!r}", path)

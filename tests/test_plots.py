@@ -87,6 +87,8 @@ def test_band_draws_the_mean_over_seeds():
             ValueError,
             "path 'edge' must list states 0 to 47, got",
         ),
+        (lambda: plot_cliffwalking_paths({}), ValueError, "paths must hold at least one path"),
+        (lambda: plot_cliffwalking_paths([36]), TypeError, "paths must be a dict .*, got list"),
         (lambda: plot_gaussian_kernel(()), ValueError, "sigmas must hold at least one sigma"),
         (
             lambda: plot_pendulum_map(np.zeros(11), (3, 4)),
