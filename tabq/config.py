@@ -106,7 +106,9 @@ class QLearningConfig:
 def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay:
     """The schedule a config file stores for ``name``, as ``{"kind": ..., fields}``."""
     schedule = dict(data)
-    kind = check_choice(f"{name} kind", schedule.pop("kind", None), tuple(SCHEDULES))
+    if "kind" not in schedule:
+        raise ValueError(f"{name} needs a kind, one of {', '.join(SCHEDULES)}; it has none")
+    kind = check_choice(f"{name} kind", schedule.pop("kind"), tuple(SCHEDULES))
     return SCHEDULES[kind](**check_fields(SCHEDULES[kind], schedule, kind))
 
 

@@ -338,7 +338,11 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
     [
         ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str"),
         ({"n_steps": True}, TypeError, "n_steps must be an integer, got bool"),
-        ({"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}}, TypeError, "epsilon kind"),
+        (
+            {"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}},
+            ValueError,
+            "epsilon needs a kind, one of exponential, linear; it has none",
+        ),
         ({"epsilon": {"kind": "exponential", "n_steps": 3}}, ValueError, "unknown fields"),
         (
             {"epsilon": {"kind": ["linear"]}},
