@@ -270,32 +270,27 @@ def test_every_public_callable_is_swept_or_says_why_not(tmp_path):
 def test_a_wrong_argument_gets_a_type_or_value_error_and_nothing_else(tmp_path, name):
     call, arguments = valid_calls(tmp_path)[name]
     parameters = inspect.signature(call).parameters
-    keywords = {
-        "changes",
-        "plot_kwargs",
-        "imshow_kwargs",
-    }  # passed on, to a preset or to matplotlib
-    assert set(arguments) == set(parameters) - keywords, "the valid call gives every parameter"
+    passed_on = {"changes", "plot_kwargs", "imshow_kwargs"}  # to a preset or to matplotlib
+    assert set(arguments) == set(parameters) - passed_on, "the valid call gives every parameter"
     call(**arguments)
     plt.close("all")
     wrong = []
-    for parameter, (label, value) in (
-        (parameter, wrong_value) for parameter in arguments for wrong_value in WRONG_VALUES.items()
-    ):
-        if parameter == "path" and isinstance(value, str):
-            continue  # a string is a path
-        with warnings.catch_warnings(), at_most(seconds=20):
-            warnings.simplefilter("ignore")  # gymnasium's checker warns before it fails
-            try:
-                call(**{**arguments, parameter: value})
-            except (TypeError, ValueError):
-                continue
-            except Exception as error:  # what this test is for
-                wrong.append(f"{parameter}={label}: {type(error).__name__}: {error}")
-                continue
-            finally:
-                plt.close("all")
+    for parameter in arguments:
         declared = parameters[parameter]
-        if value is None and declared.default is not None and "None" not in declared.annotation:
-            wrong.append(f"{parameter}=None accepted, though neither its default nor its type")
+        for label, value in WRONG_VALUES.items():
+            if parameter == "path" and isinstance(value, str):
+                continue  # a string is a path
+            with warnings.catch_warnings(), at_most(seconds=20):
+                warnings.simplefilter("ignore")  # gymnasium's checker warns before it fails
+                try:
+                    call(**{**arguments, parameter: value})
+                except (TypeError, ValueError):
+                    continue
+                except Exception as error:  # what this test is for
+                    wrong.append(f"{parameter}={label}: {type(error).__name__}: {error}")
+                    continue
+                finally:
+                    plt.close("all")
+            if value is None and declared.default is not None and "None" not in declared.annotation:
+                wrong.append(f"{parameter}=None accepted, though neither its default nor its type")
     assert wrong == []
