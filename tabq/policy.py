@@ -55,19 +55,20 @@ def greedy_action(
         raise ValueError(
             f"q_values must be one state's Q-values, shape (n_actions,), got shape {q_values.shape}"
         )
-    if isinstance(rng, np.random.Generator):
+    # the keys the scalar loop passes first: this runs every step, and each check costs
+    if isinstance(rng, np.ndarray) and rng.shape == q_values.shape:
+        random_keys = rng
+    elif isinstance(rng, np.random.Generator):
         random_keys = rng.random(q_values.shape)
-    elif not isinstance(rng, np.ndarray):
-        raise TypeError(
-            f"rng must be a numpy Generator or an array of keys, got {type(rng).__name__}"
-        )
-    elif rng.shape != q_values.shape:
+    elif isinstance(rng, np.ndarray):
         raise ValueError(
             f"expected one random key per action, shape {q_values.shape}, got {rng.shape}"
         )
     else:
-        random_keys = rng
-    if not check_bool("random_ties", random_ties):
+        raise TypeError(
+            f"rng must be a numpy Generator or an array of keys, got {type(rng).__name__}"
+        )
+    if random_ties is not True and not check_bool("random_ties", random_ties):
         return np.argmax(q_values)
     # lexsort orders by its last key first (Q), then by the random key: the last position
     # holds the maximizer with the largest key, so each tied action wins with equal chance
