@@ -168,7 +168,7 @@ def _check_tables(q_table, shape: tuple[int, int] | None = None, note: str = "")
     ``shape`` where one is given."""
     if not isinstance(q_table, np.ndarray):
         raise TypeError(f"a Q-table must be a numpy array, got {type(q_table).__name__}")
-    if q_table.ndim < 2 or q_table.size == 0 or shape not in (None, q_table.shape[-2:]):
+    if q_table.ndim < 2 or q_table.size == 0 or (shape and q_table.shape[-2:] != shape):
         expected = "(n_states, n_actions)" if shape is None else str(shape)
         raise ValueError(f"Q-table must have shape {expected}{note}, got {q_table.shape}")
     if not np.all(np.isfinite(q_table)):
@@ -257,6 +257,11 @@ def greedy_policy(q_table: np.ndarray) -> np.ndarray:
         TypeError, ValueError: if ``q_table`` is not a finite table or stack of them.
     """
     _check_tables(q_table)
+    return _greedy_policy(q_table)
+
+
+def _greedy_policy(q_table: np.ndarray) -> np.ndarray:
+    """:func:`greedy_policy` of a Q-table its caller has checked."""
     is_best = q_table == q_table.max(axis=-1, keepdims=True)
     return is_best / is_best.sum(axis=-1, keepdims=True)
 
@@ -328,7 +333,7 @@ def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float =
     """
     _check_model(model)
     _check_tables(q_table, (model.n_states, model.n_actions))
-    values = policy_values(model, greedy_policy(q_table), gamma, horizon=model.horizon)
+    values = policy_values(model, _greedy_policy(q_table), gamma, horizon=model.horizon)
     returns = values @ model.initial_distribution
     return float(returns) if q_table.ndim == 2 else returns
 
@@ -353,7 +358,7 @@ def time_bucket_greedy_return(
     )
     check_real("gamma", gamma, 0.0, 1.0)
     stacked = q_table.reshape(*q_table.shape[:-2], model.n_states, n_buckets, model.n_actions)
-    policies = greedy_policy(np.moveaxis(stacked, -2, 0))  # (n_buckets, ..., S, A)
+    policies = _greedy_policy(np.moveaxis(stacked, -2, 0))  # (n_buckets, ..., S, A)
     values = np.zeros(policies.shape[1:-1])
     for step in reversed(range(model.horizon)):
         bucket = int(time_bucket(step, model.horizon, n_buckets))
