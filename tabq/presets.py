@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 
 from tabq import engine
-from tabq.checks import check_fields, check_int, check_seeds
+from tabq.checks import check_choice, check_fields, check_int, check_seeds
 from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.engine import RunsResult
 from tabq.envs import EnvConfig
@@ -193,11 +193,7 @@ def get_preset(name: str) -> Preset:
         TypeError: if ``name`` is not a string.
         ValueError: for an unknown name, listing the known ones.
     """
-    if not isinstance(name, str):
-        raise TypeError(f"a preset name must be a string, got {type(name).__name__}")
-    if name not in PRESETS:
-        raise ValueError(f"unknown preset {str(name)[:40]!r}; known presets: {', '.join(PRESETS)}")
-    return PRESETS[name]
+    return PRESETS[check_choice("preset", name, tuple(PRESETS))]
 
 
 def with_learning(preset: Preset, **changes) -> Preset:

@@ -216,8 +216,8 @@ def frozen_lake():
             TypeError,
             "an observation must hold real numbers, got dtype bool",
         ),
-        (lambda: get_preset(["taxi"]), TypeError, "a preset name must be a string, got list"),
-        (lambda: get_preset(None), TypeError, "a preset name must be a string, got NoneType"),
+        (lambda: get_preset(["taxi"]), TypeError, r"preset must be one of .*, got list \['taxi'\]"),
+        (lambda: get_preset(None), TypeError, "preset must be one of frozenlake, .*, got NoneType"),
         (
             lambda: ExponentialDecay(factor=10**400),
             ValueError,

@@ -131,8 +131,8 @@ def test_train_writes_runs_preset_seed_by_default(tmp_path):
 def test_an_unknown_preset_lists_the_known_ones():
     assert_one_line_error(
         tabq("train", "cartpole"),
-        "unknown preset 'cartpole'; known presets: frozenlake, frozenlake8x8, "
-        "pendulum-blog, pendulum",
+        "preset must be one of frozenlake, frozenlake8x8, pendulum-blog, pendulum, "
+        "cliffwalking, maximization-bias, taxi, got 'cartpole'",
     )
 
 
