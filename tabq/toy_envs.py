@@ -18,10 +18,18 @@ import numpy as np
 
 from tabq.checks import check_int
 
-__all__ = ["MAXIMIZATION_BIAS_ID", "MaximizationBiasEnv"]
+__all__ = ["MAXIMIZATION_BIAS_ID", "MaximizationBiasEnv", "check_n_actions"]
 
 MAXIMIZATION_BIAS_ID = "tabq/MaximizationBias-v0"
 """The gymnasium id of :class:`MaximizationBiasEnv`."""
+
+
+def check_n_actions(n_actions) -> int:
+    """The actions of :class:`MaximizationBiasEnv`: an even int from 2 to 1,000 (half go left)."""
+    n_actions = check_int("n_actions", n_actions, 2, 1_000)
+    if n_actions % 2:
+        raise ValueError(f"n_actions must be even (half of A's actions go left), got {n_actions}")
+    return n_actions
 
 
 class MaximizationBiasEnv(gym.Env):
@@ -53,11 +61,7 @@ class MaximizationBiasEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, n_actions: int = 2, render_mode: str | None = None):
-        n_actions = check_int("n_actions", n_actions, 2, 1_000)
-        if n_actions % 2:
-            raise ValueError(
-                f"n_actions must be even (half of A's actions go left), got {n_actions}"
-            )
+        n_actions = check_n_actions(n_actions)
         if render_mode is not None:
             raise ValueError(
                 f"MaximizationBiasEnv renders nothing, got render_mode {render_mode!r}"

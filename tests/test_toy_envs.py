@@ -67,18 +67,27 @@ def test_episodes_go_left_half_the_time_under_random_actions():
     assert np.mean(np.array(lengths) == 2) == pytest.approx(0.5, abs=0.03)
 
 
+BAD_N_ACTIONS = [
+    (3, ValueError, "n_actions must be even"),
+    (0, ValueError, r"n_actions must be an integer in \[2, 1000\], got 0"),
+    (2.0, TypeError, "n_actions must be an integer, got float 2.0"),
+]
+
+
 @pytest.mark.parametrize(
     "kwargs, error, message",
-    [
-        ({"n_actions": 3}, ValueError, "n_actions must be even"),
-        ({"n_actions": 0}, ValueError, "n_actions"),
-        ({"n_actions": 2.0}, TypeError, "n_actions"),
-        ({"reward": 1}, ValueError, "takes no argument 'reward'; it takes n_actions"),
-    ],
+    [({"n_actions": n}, error, message) for n, error, message in BAD_N_ACTIONS]
+    + [({"reward": 1}, ValueError, "takes no argument 'reward'; it takes n_actions")],
 )
-def test_bad_arguments_are_refused_by_name(kwargs, error, message):
+def test_the_recipe_refuses_bad_arguments_by_name_before_anything_is_built(kwargs, error, message):
     with pytest.raises(error, match=message):
-        EnvConfig(MAXIMIZATION_BIAS_ID, kwargs).make()
+        EnvConfig(MAXIMIZATION_BIAS_ID, kwargs)
+
+
+@pytest.mark.parametrize("n_actions, error, message", BAD_N_ACTIONS)
+def test_the_env_itself_refuses_the_same_action_counts(n_actions, error, message):
+    with pytest.raises(error, match=message):
+        MaximizationBiasEnv(n_actions)
 
 
 def test_it_renders_nothing_and_says_so():
