@@ -16,7 +16,15 @@ from tabq.envs import EnvConfig
 from tabq.evaluation import MAX_TEST_LENGTH
 from tabq.policy import ExponentialDecay, LinearDecay
 
-__all__ = ["ENGINES", "TEST_KINDS", "UPDATE_RULES", "CheckpointTest", "Preset", "QLearningConfig"]
+__all__ = [
+    "ENGINES",
+    "MAX_ENVS",
+    "TEST_KINDS",
+    "UPDATE_RULES",
+    "CheckpointTest",
+    "Preset",
+    "QLearningConfig",
+]
 
 MAX_STEPS = 10**12
 """The largest step budget accepted (about a day at 10M steps/s)."""
@@ -114,6 +122,8 @@ def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay
 
 TEST_KINDS = ("exact", "episodes", "blog")
 ENGINES = ("scalar", "compiled")
+MAX_ENVS = 100_000
+"""The most envs a compiled run steps in turn (each holds its own state and generator)."""
 
 
 @dataclass(frozen=True)
@@ -170,7 +180,7 @@ class Preset:
                     f"preset {name} must be a {cls.__name__}, got {type(value).__name__}"
                 )
         check_choice("engine", self.engine, ENGINES)
-        check_int("n_envs", self.n_envs, 1, 1_000_000)
+        check_int("n_envs", self.n_envs, 1, MAX_ENVS)
         if self.engine == "scalar" and self.n_envs != 1:
             raise ValueError(f"the scalar engine runs one env, got n_envs={self.n_envs}")
 

@@ -36,7 +36,7 @@ from tabq.checks import (
     check_q_table,
     check_seeds,
 )
-from tabq.config import UPDATE_RULES, QLearningConfig
+from tabq.config import MAX_ENVS, UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
 from tabq.learner import TrainResult
@@ -270,7 +270,7 @@ def train_runs(
     if not isinstance(config, QLearningConfig):
         raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
     seeds = check_seeds(seeds)
-    n_envs = check_int("n_envs", n_envs, 1, 100_000)
+    n_envs = check_int("n_envs", n_envs, 1, MAX_ENVS)
     check_callback(callback)
     check_bool("progress", progress)
     model = env_model(env_config)

@@ -5,7 +5,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from tabq.config import CheckpointTest, Preset
+from tabq.config import MAX_ENVS, CheckpointTest, Preset
 from tabq.planning import exact_greedy_return, optimal_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import PRESETS, get_preset, train_preset, train_runs, with_learning
@@ -69,11 +69,26 @@ def test_an_unknown_test_kind_is_refused():
         ({"description": 3}, TypeError, "preset description must be a string, got int"),
         ({"description": "x" * 1_001}, ValueError, "at most 1000 characters, got 1,001"),
         ({"learning": {"alpha": 0.1}}, TypeError, "learning must be a QLearningConfig, got dict"),
+        (
+            {"n_envs": 2, "engine": "scalar"},
+            ValueError,
+            "the scalar engine runs one env, got n_envs=2",
+        ),
+        # the compiled engine's own bound: a preset it accepts, it trains
+        ({"n_envs": 100_001}, ValueError, r"n_envs must be an integer in \[1, 100000\]"),
     ],
 )
 def test_a_preset_s_fields_are_checked_naming_what_came(change, error, message):
     with pytest.raises(error, match=message):
         dataclasses.replace(get_preset("frozenlake"), **change)
+
+
+def test_a_preset_with_the_most_envs_accepted_trains_on_the_compiled_engine():
+    preset = dataclasses.replace(
+        get_preset("frozenlake"), n_envs=MAX_ENVS, test=CheckpointTest(None)
+    )
+    result = train_preset(preset, seed=0, n_steps=2 * MAX_ENVS, progress=False)
+    assert result.q_table.shape == (16, 4)  # every env took two steps, none refused
 
 
 @pytest.mark.parametrize("seed", range(5))
