@@ -38,7 +38,7 @@ from tabq.checks import (
 )
 from tabq.config import MAX_ENVS, UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
-from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, keep_best
+from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, MAX_TEST_LENGTH, keep_best
 from tabq.learner import TrainResult
 from tabq.pcg64 import generator_states, skip_factors
 from tabq.planning import transition_arrays
@@ -470,7 +470,7 @@ class EpisodeTest:
     """
 
     def __init__(self, env_config: EnvConfig, n_episodes: int, seeds: Sequence[int]):
-        self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
+        self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_TEST_LENGTH)
         self._next_seeds = check_seeds(seeds)
         self._model = env_model(env_config)
 
@@ -494,7 +494,7 @@ class BlogTestRuns:
     """
 
     def __init__(self, env_config: EnvConfig, n_steps: int, seeds: Sequence[int]):
-        self.n_steps = check_int("n_steps", n_steps, 1, MAX_EVALUATION_EPISODES)
+        self.n_steps = check_int("n_steps", n_steps, 1, MAX_TEST_LENGTH)
         seeds = check_seeds(seeds)
         self._model = env_model(env_config)
         n_runs, n_real = len(seeds), kernels.PENDULUM_STATE_SIZE
