@@ -20,6 +20,7 @@ from tabq.engine import (
     CACHE_LINE,
     BlogTestRuns,
     EpisodeTest,
+    env_generators,
     env_model,
     held_out_returns,
     on_threads,
@@ -29,7 +30,7 @@ from tabq.engine import (
 )
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, greedy_returns
-from tabq.learner import q_learning
+from tabq.learner import double_q_value, expected_sarsa_value, q_learning, td_target, td_update
 from tabq.pcg64 import (
     as_generator,
     generator_states,
@@ -41,7 +42,7 @@ from tabq.pcg64 import (
     store_generator_states,
 )
 from tabq.planning import exact_greedy_return, tabular_model
-from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import get_preset, train_preset, with_learning
 from tabq.presets import train_runs as train_runs_of_preset
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
@@ -414,6 +415,71 @@ def test_envs_of_a_run_take_steps_in_turn():
     # four envs in turn: each reaches its 100th step within run steps 397 .. 400
     assert result.episode_end_steps[0].tolist() == [397, 398, 399, 400, 797, 798, 799, 800]
     assert result.episode_lengths[0].tolist() == [100] * 8
+
+
+def q_learning_on_envs_in_turn(envs, config, seed):
+    """The scalar loop over several gymnasium envs, step t taken by env t mod E and followed
+    by its own update: the reference for a compiled run's ``n_envs``."""
+    n_actions, rule, random_ties = envs[0].action_space.n, config.update_rule, config.random_ties
+    rng = np.random.default_rng(seed)
+    q_table, other = np.zeros((2, envs[0].observation_space.n, n_actions))
+    n_uniforms = 2 * n_actions + 3 if rule == "double-q" else n_actions + 2
+    for env, generator in zip(envs, env_generators(seed, len(envs)), strict=True):
+        env.unwrapped.np_random = generator  # env 0's: the one reset(seed=seed) seeds
+    obs = [env.reset()[0] for env in envs]
+    ahead = [None] * len(envs)  # sarsa: each env's next action, chosen at its last step
+
+    def choose(row, uniforms, epsilon):
+        if uniforms[0] < epsilon:
+            return int(uniforms[1] * n_actions)
+        return int(greedy_action(row, uniforms[2 : 2 + n_actions], random_ties))
+
+    for step in range(config.n_steps):
+        j, uniforms = step % len(envs), None
+        if ahead[j] is None:
+            uniforms = rng.random(n_uniforms)
+            row = q_table[obs[j]] + other[obs[j]] if rule == "double-q" else q_table[obs[j]]
+            action = choose(row, uniforms, config.epsilon(step))
+        else:
+            action, ahead[j] = ahead[j], None
+        next_obs, reward, terminated, truncated, _ = envs[j].step(action)
+        ends_bootstrap = terminated or (truncated and config.truncation_is_terminal)
+        updated, value = q_table, 0.0
+        if rule == "q-learning":
+            value = q_table[next_obs].max()
+        elif rule == "expected-sarsa":
+            value = expected_sarsa_value(q_table[next_obs], config.epsilon(step + 1))
+        elif rule == "sarsa" and not ends_bootstrap:
+            chosen = choose(q_table[next_obs], rng.random(n_uniforms), config.epsilon(step + 1))
+            value, ahead[j] = q_table[next_obs, chosen], None if truncated else chosen
+        elif rule == "double-q":
+            coin, keys = uniforms[2 + n_actions], uniforms[3 + n_actions :]
+            updated, evaluating = (other, q_table) if coin >= 0.5 else (q_table, other)
+            value = double_q_value(updated[next_obs], evaluating[next_obs], keys, random_ties)
+        target = td_target(reward, value, ends_bootstrap, config.gamma)
+        updated[obs[j], action] = td_update(updated[obs[j], action], target, config.alpha_at(step))
+        obs[j] = envs[j].reset()[0] if terminated or truncated else next_obs
+    return (q_table + other) / 2 if rule == "double-q" else q_table
+
+
+@pytest.mark.parametrize("update_rule", UPDATE_RULES)
+@pytest.mark.parametrize(
+    "name, truncation_is_terminal",
+    [("FrozenLake 4x4, time buckets", False), ("CliffWalking", True),
+     ("Pendulum, angle bins", False)],
+)  # fmt: skip
+def test_envs_in_turn_are_exact_q_learning_on_the_merged_stream(
+    name, truncation_is_terminal, update_rule
+):
+    """Several envs per run: each step updates the table at once, so a run is the scalar loop
+    on the envs' interleaved experience, bit for bit."""
+    env_config = ENVS[name]
+    config = QLearningConfig(n_steps=4_000, epsilon=FAST_DECAY, update_rule=update_rule,
+                             truncation_is_terminal=truncation_is_terminal)  # fmt: skip
+    envs = [env_config.make() for _ in range(3)]
+    expected = q_learning_on_envs_in_turn(envs, config, seed=5)
+    compiled = train_runs(env_config, config, seeds=[5], n_envs=3, progress=False)
+    np.testing.assert_array_equal(compiled.q_tables[0], expected)
 
 
 def test_pcg64_skip_factors_are_the_multipliers_power_and_its_series():
