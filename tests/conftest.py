@@ -1,8 +1,41 @@
-"""Small hand-checkable environments shared by the tests."""
+"""Small hand-checkable environments, and env recipes, shared by the tests."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
+
+from tabq.envs import EnvConfig
+
+RECIPES_WITH_EVERY_OPTION = {
+    "FrozenLake, its own map, success rate and rewards": EnvConfig(
+        "FrozenLake-v1",
+        {
+            "desc": ["FFHF", "FSFF", "HFFH", "FFFG"],  # a start off the corner
+            "success_rate": 0.5,
+            "reward_schedule": (2.0, -1.0, -0.01),
+            "max_episode_steps": 30,
+        },
+        success_return=2.0,
+    ),
+    "CliffWalking, slippery": EnvConfig(
+        "CliffWalking-v1", {"is_slippery": True, "max_episode_steps": 60}
+    ),
+    "Taxi, rain of probability 0.3": EnvConfig(
+        "Taxi-v4", {"is_rainy": True, "rainy_probability": 0.3}
+    ),
+    "Pendulum, g 4, its own bounds, the extra top bin": EnvConfig(
+        "Pendulum-v1",
+        {"g": 4.0, "max_episode_steps": 80},
+        angle_features=True,
+        bins=(15, 11),
+        bins_low=(None, -3.0),
+        bins_high=(None, 3.0),
+        extra_top_bin=True,
+        actions=(-2.0, 0.5, 2.0),
+    ),
+}
+"""Every keyword argument and wrapper option an :class:`EnvConfig` accepts (beside the
+defaults), in four recipes: what a run file may ask the engine to step."""
 
 
 class ChainEnv(gym.Env):

@@ -48,6 +48,8 @@ from tabq.presets import train_runs as train_runs_of_preset
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import angle_features, bin_indices
 
+from .conftest import RECIPES_WITH_EVERY_OPTION
+
 
 @numba.njit
 def skip_uniforms(states, factors):
@@ -122,43 +124,13 @@ def test_one_env_per_run_is_the_scalar_loop_bit_for_bit(
     np.testing.assert_array_equal(compiled.episode_lengths[0], scalar.episode_lengths)
 
 
-OPTIONS = {
-    "FrozenLake, its own map, success rate and rewards": EnvConfig(
-        "FrozenLake-v1",
-        {
-            "desc": ["FFHF", "FSFF", "HFFH", "FFFG"],  # a start off the corner
-            "success_rate": 0.5,
-            "reward_schedule": (2.0, -1.0, -0.01),
-            "max_episode_steps": 30,
-        },
-        success_return=2.0,
-    ),
-    "CliffWalking, slippery": EnvConfig(
-        "CliffWalking-v1", {"is_slippery": True, "max_episode_steps": 60}
-    ),
-    "Taxi, rain of probability 0.3": EnvConfig(
-        "Taxi-v4", {"is_rainy": True, "rainy_probability": 0.3}
-    ),
-    "Pendulum, g 4, its own bounds, the extra top bin": EnvConfig(
-        "Pendulum-v1",
-        {"g": 4.0, "max_episode_steps": 80},
-        angle_features=True,
-        bins=(15, 11),
-        bins_low=(None, -3.0),
-        bins_high=(None, 3.0),
-        extra_top_bin=True,
-        actions=(-2.0, 0.5, 2.0),
-    ),
-}
-
-
 @pytest.mark.parametrize("update_rule", UPDATE_RULES)
-@pytest.mark.parametrize("name", list(OPTIONS))
+@pytest.mark.parametrize("name", list(RECIPES_WITH_EVERY_OPTION))
 def test_every_option_a_recipe_takes_is_stepped_as_gymnasium_steps_it(name, update_rule):
     """A run file may hold any keyword argument and wrapper option the recipe accepts; the
     engine's arrays are built from gymnasium's env, so its training and its held-out episodes
     follow each one, bit for bit."""
-    env_config = OPTIONS[name]
+    env_config = RECIPES_WITH_EVERY_OPTION[name]
     config = QLearningConfig(n_steps=3_000, gamma=1.0, epsilon=FAST_DECAY, update_rule=update_rule)
     scalar = q_learning(env_config.make(), config, seed=3, progress=False)
     compiled = train_runs(env_config, config, seeds=[3], progress=False)

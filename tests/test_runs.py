@@ -13,6 +13,8 @@ from tabq.envs import EnvConfig
 from tabq.presets import get_preset, train_preset, with_learning
 from tabq.runs import RUN_FORMAT, load_run, save_run
 
+from .conftest import RECIPES_WITH_EVERY_OPTION
+
 
 @pytest.fixture
 def preset():
@@ -46,6 +48,23 @@ def test_a_run_file_round_trips(tmp_path, preset):
     assert env.observation_space == gym.spaces.Discrete(16)
     assert env.action_space == gym.spaces.Discrete(4)
     assert env.spec.id == "FrozenLake-v1"
+
+
+@pytest.mark.parametrize("name", list(RECIPES_WITH_EVERY_OPTION))
+def test_a_run_file_keeps_every_option_of_its_env(tmp_path, preset, name):
+    env_config = RECIPES_WITH_EVERY_OPTION[name]
+    preset = Preset("options", "every option", env_config, QLearningConfig(), CheckpointTest(None))
+    env = env_config.make()
+    q_table = np.zeros((env.observation_space.n, env.action_space.n))
+    run = load_run(save_run(tmp_path / "run.npz", q_table, preset, seed=0))
+    assert run.preset == preset
+    # the same env: the same first steps from the same seed
+    loaded, steps = run.make_env(), []
+    for built in (env, loaded):
+        built.reset(seed=9)
+        built.action_space.seed(9)
+        steps.append([built.step(built.action_space.sample())[:3] for _ in range(20)])
+    assert steps[0] == steps[1]
 
 
 def test_the_same_seed_gives_a_byte_identical_run_file(tmp_path, preset):
