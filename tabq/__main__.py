@@ -25,14 +25,15 @@ import numpy as np
 from tabq import __version__
 from tabq.config import MAX_STEPS, UPDATE_RULES
 from tabq.engine import held_out_returns, steps_env
-from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, greedy_returns, success_rate
-from tabq.files import check_writable
-from tabq.planning import (
-    exact_greedy_return,
-    optimal_return,
-    tabular_model,
-    time_bucket_greedy_return,
+from tabq.evaluation import (
+    EVALUATION_SEED,
+    MAX_EVALUATION_EPISODES,
+    ExactTest,
+    greedy_returns,
+    success_rate,
 )
+from tabq.files import check_writable
+from tabq.planning import optimal_return
 from tabq.presets import PRESETS, get_preset, train_preset, with_learning
 from tabq.recording import record_gif
 from tabq.runs import Run, load_run, save_run
@@ -162,11 +163,8 @@ def _report(run: Run, n_episodes: int, seed: int) -> str:
     if env_config.success_return is not None:
         lines.append(f"success rate: {success_rate(returns, env_config.success_return):.4f}")
     if hasattr(env.unwrapped, "P"):
-        model = tabular_model(env)
-        if env_config.time_buckets is None:
-            exact = exact_greedy_return(model, run.q_table)
-        else:
-            exact = time_bucket_greedy_return(model, run.q_table, env_config.time_buckets)
+        exact_test = ExactTest(env)  # time-aware where the env has time in its state
+        model, exact = exact_test.model, exact_test(run.q_table)
         lines.append(
             f"exact expected return within the {model.horizon}-step limit: "
             f"{exact:.4f} (optimum {optimal_return(model):.4f})"

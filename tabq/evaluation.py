@@ -17,8 +17,9 @@ import gymnasium as gym
 import numpy as np
 
 from tabq.checks import check_discrete_env, check_int, check_q_table, check_real, check_real_array
-from tabq.planning import exact_greedy_return, tabular_model
+from tabq.planning import exact_greedy_return, tabular_model, time_bucket_greedy_return
 from tabq.policy import greedy_action
+from tabq.wrappers import TimeBuckets
 
 __all__ = [
     "EVALUATION_SEED",
@@ -224,12 +225,21 @@ class ExactTest:
 
     No sampling, so no selection bias: the best checkpoint is truly the best. Needs a
     toy-text env (see :func:`tabq.planning.tabular_model`). Scores one Q-table, or a stack
-    of them (the compiled engine's runs) at once.
+    of them (the compiled engine's runs) at once. On an env with time in its state
+    (:class:`tabq.wrappers.TimeBuckets`) the greedy policy is time-aware, and it is scored
+    by :func:`tabq.planning.time_bucket_greedy_return`.
     """
 
     def __init__(self, env: gym.Env, gamma: float = 1.0):
         self.model = tabular_model(env)
         self.gamma = check_real("gamma", gamma, 0.0, 1.0)
+        self.n_buckets = None  # the time buckets of the env's TimeBuckets wrapper, if any
+        while isinstance(env, gym.Wrapper):
+            if isinstance(env, TimeBuckets):
+                self.n_buckets = env.n_buckets
+            env = env.env
 
     def __call__(self, q_table: np.ndarray) -> float:
-        return exact_greedy_return(self.model, q_table, self.gamma)
+        if self.n_buckets is None:
+            return exact_greedy_return(self.model, q_table, self.gamma)
+        return time_bucket_greedy_return(self.model, q_table, self.n_buckets, self.gamma)

@@ -2,6 +2,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from tabq.envs import EnvConfig
 from tabq.evaluation import (
     BlogTest,
     ExactTest,
@@ -10,7 +11,12 @@ from tabq.evaluation import (
     keep_best,
     success_rate,
 )
-from tabq.planning import exact_greedy_return, tabular_model, value_iteration
+from tabq.planning import (
+    exact_greedy_return,
+    tabular_model,
+    time_bucket_greedy_return,
+    value_iteration,
+)
 
 from .conftest import ForeverEnv
 
@@ -67,6 +73,18 @@ def test_exact_test_is_the_exact_greedy_return():
     env = gym.make("FrozenLake-v1")
     q_table = value_iteration(tabular_model(env), 0.99)
     assert ExactTest(env)(q_table) == exact_greedy_return(tabular_model(env), q_table)
+
+
+def test_exact_test_scores_a_time_aware_table_with_its_time_buckets():
+    """On an env with time in its state the test scores the policy that reads the clock; a
+    table whose four buckets hold the same rows is the stationary policy, and scores as it."""
+    env = EnvConfig("FrozenLake-v1", time_buckets=4).make()
+    model, test = tabular_model(env), ExactTest(env)
+    stationary = value_iteration(model, 0.99)
+    same_in_every_bucket = np.repeat(stationary, 4, axis=0)  # row s * 4 + bucket
+    assert test(same_in_every_bucket) == pytest.approx(exact_greedy_return(model, stationary))
+    q_tables = np.random.default_rng(0).random((3, 64, 4))
+    np.testing.assert_array_equal(test(q_tables), time_bucket_greedy_return(model, q_tables, 4))
 
 
 def test_keep_best_copies_only_an_improvement():

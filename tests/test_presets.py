@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from tabq.config import MAX_ENVS, CheckpointTest, Preset
-from tabq.planning import exact_greedy_return, optimal_return, tabular_model
+from tabq.planning import (
+    exact_greedy_return,
+    optimal_return,
+    tabular_model,
+    time_bucket_greedy_return,
+)
 from tabq.policy import ExponentialDecay, LinearDecay
 from tabq.presets import PRESETS, get_preset, train_preset, train_runs, with_learning
 from tabq.wrappers import gaussian_kernel_torques
@@ -81,6 +86,22 @@ def test_an_unknown_test_kind_is_refused():
 def test_a_preset_s_fields_are_checked_naming_what_came(change, error, message):
     with pytest.raises(error, match=message):
         dataclasses.replace(get_preset("frozenlake"), **change)
+
+
+def test_a_time_bucketed_preset_keeps_its_best_table_by_the_exact_test_on_both_engines():
+    frozenlake = get_preset("frozenlake")
+    bucketed = dataclasses.replace(
+        frozenlake, env=dataclasses.replace(frozenlake.env, time_buckets=4), engine="scalar"
+    )
+    scalar = train_preset(bucketed, seed=1, n_steps=20_000, progress=False)
+    compiled = train_preset(
+        dataclasses.replace(bucketed, engine="compiled"), seed=1, n_steps=20_000, progress=False
+    )
+    np.testing.assert_array_equal(compiled.best_q_table, scalar.best_q_table)
+    model = tabular_model(bucketed.env.make())
+    exact = time_bucket_greedy_return(model, scalar.best_q_table, 4)
+    untrained = time_bucket_greedy_return(model, np.zeros((64, 4)), 4)  # uniformly random
+    assert scalar.best_score == compiled.best_score == exact > 10 * untrained
 
 
 def test_a_preset_with_the_most_envs_accepted_trains_on_the_compiled_engine():
