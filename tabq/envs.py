@@ -114,6 +114,14 @@ def _check_map(desc) -> list[str]:
     return list(desc)
 
 
+def _render_modes(env_id: str) -> list[str]:
+    """The render modes of a registered env's class, as ``gymnasium.make`` reads them."""
+    entry_point = gym.spec(env_id).entry_point
+    if not callable(entry_point):  # "module:Class", the module gymnasium's or tabq's own
+        entry_point = gym.envs.registration.load_env_creator(entry_point)
+    return list(entry_point.metadata.get("render_modes", []))
+
+
 def _check_reward_schedule(value) -> tuple:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise TypeError(f"reward_schedule must be 3 numbers (goal, hole, frozen), got {value!r}")
@@ -231,7 +239,13 @@ class EnvConfig:
         return checked
 
     def make(self, render_mode: str | None = None) -> gym.Env:
-        """A new instance of the env, wrapped (the compiled engine reads its arrays off it)."""
+        """A new instance of the env, wrapped (the compiled engine reads its arrays off it).
+
+        Raises:
+            TypeError, ValueError: for a ``render_mode`` the env does not offer (its class's
+                ``metadata["render_modes"]``, read before the env is built).
+        """
+        check_choice(f"{self.id}'s render_mode", render_mode, (*_render_modes(self.id), None))
         env = gym.make(self.id, render_mode=render_mode, **self.kwargs)
         if self.angle_features:
             env = AngleFeatures(env)

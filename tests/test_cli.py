@@ -248,6 +248,16 @@ def test_a_time_bucketed_run_evaluates_exactly(tmp_path, capsys):
     assert expected in capsys.readouterr().out
 
 
+def test_recording_an_env_that_renders_nothing_is_refused_in_one_line(tmp_path):
+    """(before gymnasium is asked, which would warn first)"""
+    result = tabq("record", a_run(tmp_path, "maximization-bias"), "--gif", tmp_path / "a.gif")
+    assert result.returncode == 2
+    assert_one_line_error(
+        result, "error: tabq/MaximizationBias-v0's render_mode must be one of None, got 'rgb_array'"
+    )
+    assert not (tmp_path / "a.gif").exists()
+
+
 def test_a_recording_with_too_many_frames_is_refused(tmp_path, capsys):
     path = a_run(tmp_path, "pendulum-blog")
     status, lines = run_main(capsys, "record", path, "--gif", tmp_path / "a.gif", "--episodes", 500)

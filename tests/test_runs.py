@@ -88,6 +88,23 @@ def test_make_env_takes_a_render_mode(tmp_path, preset):
     assert env.render().ndim == 3
 
 
+@pytest.mark.parametrize(
+    "env_config, render_mode, error, message",
+    [
+        (EnvConfig("FrozenLake-v1"), "bogus", ValueError,
+         "FrozenLake-v1's render_mode must be one of human, ansi, rgb_array, None, got 'bogus'"),
+        (EnvConfig("FrozenLake-v1"), 3, TypeError, "render_mode must be one of .*, got int 3"),
+        (get_preset("pendulum").env, "ansi", ValueError,
+         "Pendulum-v1's render_mode must be one of human, rgb_array, None, got 'ansi'"),
+    ],
+)  # fmt: skip
+def test_a_render_mode_the_env_does_not_offer_is_refused_before_it_is_built(
+    env_config, render_mode, error, message
+):
+    with pytest.raises(error, match=message):
+        env_config.make(render_mode=render_mode)
+
+
 def test_a_time_bucketed_run_loads(tmp_path):
     preset = Preset(
         "bucketed",
