@@ -43,7 +43,7 @@ from tabq.learner import TrainResult
 from tabq.pcg64 import generator_states, skip_factors
 from tabq.planning import transition_arrays
 from tabq.policy import ExponentialDecay, LinearDecay
-from tabq.wrappers import DiscreteActions, DiscretizeBox, time_limit
+from tabq.wrappers import DiscreteActions, DiscretizeBox, find_wrapper, time_limit
 
 __all__ = [
     "BlogTestRuns",
@@ -142,10 +142,10 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
         "time_buckets": int(env_config.time_buckets or 0),
     }
     if env_config.id == "Pendulum-v1":
-        bins = _wrapper(env, DiscretizeBox).box_bins
+        bins = find_wrapper(env, DiscretizeBox).box_bins
         unwrapped = env.unwrapped
         # each torque's terms of PendulumEnv.step, in its own numpy operations (float32)
-        torques = _wrapper(env, DiscreteActions).action_table[:, :1]
+        torques = find_wrapper(env, DiscreteActions).action_table[:, :1]
         clipped = [np.clip(u, -unwrapped.max_torque, unwrapped.max_torque)[0] for u in torques]
         return kernels.PendulumModel(
             **common,
@@ -174,12 +174,6 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
         terminated=arrays.terminated,
         initial_cumulative=np.cumsum(env.unwrapped.initial_state_distrib),
     )
-
-
-def _wrapper(env, wrapper_class):
-    while not isinstance(env, wrapper_class):
-        env = env.env
-    return env
 
 
 def _schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tuple:

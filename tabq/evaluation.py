@@ -19,7 +19,7 @@ import numpy as np
 from tabq.checks import check_discrete_env, check_int, check_q_table, check_real, check_real_array
 from tabq.planning import exact_greedy_return, tabular_model, time_bucket_greedy_return
 from tabq.policy import greedy_action
-from tabq.wrappers import TimeBuckets
+from tabq.wrappers import TimeBuckets, find_wrapper
 
 __all__ = [
     "EVALUATION_SEED",
@@ -233,11 +233,8 @@ class ExactTest:
     def __init__(self, env: gym.Env, gamma: float = 1.0):
         self.model = tabular_model(env)
         self.gamma = check_real("gamma", gamma, 0.0, 1.0)
-        self.n_buckets = None  # the time buckets of the env's TimeBuckets wrapper, if any
-        while isinstance(env, gym.Wrapper):
-            if isinstance(env, TimeBuckets):
-                self.n_buckets = env.n_buckets
-            env = env.env
+        time_buckets = find_wrapper(env, TimeBuckets)
+        self.n_buckets = None if time_buckets is None else time_buckets.n_buckets
 
     def __call__(self, q_table: np.ndarray) -> float:
         if self.n_buckets is None:

@@ -24,19 +24,26 @@ __all__ = [
     "TimeBuckets",
     "angle_features",
     "bin_indices",
+    "find_wrapper",
     "gaussian_kernel_torques",
     "time_bucket",
     "time_limit",
 ]
 
 
-def time_limit(env: gym.Env) -> int | None:
-    """The ``max_episode_steps`` of the first ``TimeLimit`` wrapper around ``env``, if any."""
+def find_wrapper(env: gym.Env, wrapper_class: type) -> gym.Wrapper | None:
+    """The outermost wrapper of class ``wrapper_class`` around ``env``, or None."""
     while isinstance(env, gym.Wrapper):
-        if isinstance(env, gym.wrappers.TimeLimit):
-            return int(env._max_episode_steps)
+        if isinstance(env, wrapper_class):
+            return env
         env = env.env
     return None
+
+
+def time_limit(env: gym.Env) -> int | None:
+    """The ``max_episode_steps`` of the first ``TimeLimit`` wrapper around ``env``, if any."""
+    limit = find_wrapper(env, gym.wrappers.TimeLimit)
+    return None if limit is None else int(limit._max_episode_steps)
 
 
 class BoxBins:
