@@ -108,8 +108,9 @@ def test_a_preset_with_the_most_envs_accepted_trains_on_the_compiled_engine():
     preset = dataclasses.replace(
         get_preset("frozenlake"), n_envs=MAX_ENVS, test=CheckpointTest(None)
     )
+    # the check is that this trains at all: the engine once refused what the preset accepted
     result = train_preset(preset, seed=0, n_steps=2 * MAX_ENVS, progress=False)
-    assert result.q_table.shape == (16, 4)  # every env took two steps, none refused
+    assert result.q_table.shape == (16, 4)
 
 
 @pytest.mark.parametrize("seed", range(5))
