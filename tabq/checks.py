@@ -37,7 +37,7 @@ __all__ = [
 
 
 def _describe(value) -> str:
-    text = repr(value)
+    text = " ".join(repr(value).split())  # one line: an array's repr spans several
     if len(text) > 60:
         text = text[:57] + "..."
     return f"{type(value).__name__} {text}"
@@ -103,7 +103,9 @@ def check_real(
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {_describe(value)}")
-    within = f" in {'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+    opening = "(" if low_open or math.isinf(low) else "["  # a finite number never reaches inf
+    closing = ")" if high_open or math.isinf(high) else "]"
+    within = f" in {opening}{low}, {high}{closing}"
     if math.isinf(low) and math.isinf(high):  # no bounds to name
         within = ""
     try:
@@ -239,5 +241,8 @@ def check_fields(cls, data, what: str) -> dict:
     names = [field.name for field in dataclasses.fields(cls)]
     unknown = [str(key)[:40] for key in data if key not in names]
     if unknown:
-        raise ValueError(f"{what} has unknown fields {unknown}; it takes {', '.join(names)}")
+        more = f" and {len(unknown) - 3:,} more" if len(unknown) > 3 else ""
+        raise ValueError(
+            f"{what} has unknown fields {unknown[:3]}{more}; it takes {', '.join(names)}"
+        )
     return data

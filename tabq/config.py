@@ -82,8 +82,12 @@ class QLearningConfig:
                 "epsilon must be an ExponentialDecay or a LinearDecay, "
                 f"got {type(self.epsilon).__name__}"
             )
-        check_bool("random_ties", self.random_ties)
-        check_bool("truncation_is_terminal", self.truncation_is_terminal)
+        set_field(self, "random_ties", check_bool("random_ties", self.random_ties))
+        set_field(
+            self,
+            "truncation_is_terminal",
+            check_bool("truncation_is_terminal", self.truncation_is_terminal),
+        )
         check_choice("update_rule", self.update_rule, UPDATE_RULES)
 
     def alpha_at(self, step: int) -> float:
@@ -138,7 +142,8 @@ class CheckpointTest:
 
     def __post_init__(self) -> None:
         check_choice("test kind", self.kind, (*TEST_KINDS, None))
-        check_int("test length", self.length, 1, MAX_TEST_LENGTH)
+        length = check_int("test length", self.length, 1, MAX_TEST_LENGTH)
+        object.__setattr__(self, "length", length)  # frozen: a numpy int becomes a Python int
 
     @classmethod
     def from_dict(cls, data) -> CheckpointTest:
@@ -180,7 +185,7 @@ class Preset:
                     f"preset {name} must be a {cls.__name__}, got {type(value).__name__}"
                 )
         check_choice("engine", self.engine, ENGINES)
-        check_int("n_envs", self.n_envs, 1, MAX_ENVS)
+        object.__setattr__(self, "n_envs", check_int("n_envs", self.n_envs, 1, MAX_ENVS))
         if self.engine == "scalar" and self.n_envs != 1:
             raise ValueError(f"the scalar engine runs one env, got n_envs={self.n_envs}")
 

@@ -178,12 +178,12 @@ class EnvConfig:
         check_choice("env id", self.id, SUPPORTED_ENV_IDS)
         if self.id not in gym.registry:
             raise ValueError(f"{self.id} is not registered in gymnasium {gym.__version__}")
-        set_field = object.__setattr__  # frozen: normalise lists from JSON into tuples
+        set_field = object.__setattr__  # frozen: store lists as tuples, numpy scalars as Python's
         set_field(self, "kwargs", self._checked_kwargs())
         if self.success_return is not None:
             set_field(self, "success_return", check_real("success_return", self.success_return))
-        check_bool("angle_features", self.angle_features)
-        check_bool("extra_top_bin", self.extra_top_bin)
+        set_field(self, "angle_features", check_bool("angle_features", self.angle_features))
+        set_field(self, "extra_top_bin", check_bool("extra_top_bin", self.extra_top_bin))
         is_pendulum = self.id == "Pendulum-v1"
         bins = _check_tuple("bins", self.bins, lambda n: check_int("bins", n, 1, 10_000), 3)
         set_field(self, "bins", bins)
@@ -198,14 +198,15 @@ class EnvConfig:
         set_field(self, "actions", actions)
         if is_pendulum and (bins is None or actions is None):
             raise ValueError("Pendulum-v1 is tabular only with bins and actions; give both")
-        if not is_pendulum and (bins is not None or actions is not None or self.angle_features):
+        # (bins and actions are None or non-empty tuples here)
+        if not is_pendulum and (bins or actions or self.angle_features or self.extra_top_bin):
             raise ValueError(
-                f"{self.id} is already tabular: bins, actions and angle "
+                f"{self.id} is already tabular: bins, extra_top_bin, actions and angle "
                 "features apply to Pendulum-v1 only"
             )
         if self.time_buckets is not None:
             limit = self.kwargs.get("max_episode_steps", gym.spec(self.id).max_episode_steps)
-            check_int("time_buckets", self.time_buckets, 1, limit)
+            set_field(self, "time_buckets", check_int("time_buckets", self.time_buckets, 1, limit))
         # Python ints do not overflow: the product is the true number of states
         n_states = math.prod(n + self.extra_top_bin for n in bins) if bins else 1
         n_entries = n_states * (self.time_buckets or 1) * (len(actions) if actions else 1)

@@ -166,7 +166,9 @@ class LinearDecay:
 
     def __post_init__(self) -> None:
         _check_start_and_floor(self)
-        object.__setattr__(self, "n_steps", check_int("schedule n_steps", self.n_steps, 1))
+        object.__setattr__(
+            self, "n_steps", check_int("schedule n_steps", self.n_steps, 1, MAX_SCHEDULE_STEP)
+        )
 
     def __call__(self, step: int) -> float:
         _check_step(step)

@@ -287,7 +287,14 @@ class AngleFeatures(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
 def _action_table(space: gym.Space, actions) -> np.ndarray:
     if not isinstance(space, gym.spaces.Box):
         raise TypeError(f"a discrete action set needs a Box action space, got {space}")
-    table = check_real_array("actions", actions).astype(space.dtype).reshape(-1, *space.shape)
+    table = check_real_array("actions", actions).astype(space.dtype)
+    if table.ndim == 1 and space.shape == (1,):  # one number per action: Pendulum's torques
+        table = table[:, None]
+    if table.ndim == 0 or table.shape[1:] != space.shape:
+        action_shape = ", ".join(str(n) for n in space.shape)
+        raise ValueError(
+            f"actions must have shape (n, {action_shape}), one action a row, got {table.shape}"
+        )
     if len(table) < 2:
         raise ValueError(f"a discrete action set needs at least 2 actions, got {len(table)}")
     outside = ~np.all(
@@ -310,7 +317,12 @@ class DiscreteActions(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
 
     Args:
         env: an env with a Box action space.
-        actions: the n actions (for Pendulum, n torques), each within the env's bounds.
+        actions: the n actions, one a row (shape (n, *action shape)), each within the env's
+            bounds; for a one-number action such as Pendulum's torque, n numbers will do.
+
+    Raises:
+        TypeError: for an env without a Box action space, or actions that are not numbers.
+        ValueError: for rows of the wrong shape, fewer than 2 actions, or one out of bounds.
     """
 
     def __init__(self, env: gym.Env, actions):
@@ -343,7 +355,7 @@ def gaussian_kernel_torques(
     """
     check_int("n_torques", n_torques, 2, 1_000)
     sigma = check_real("sigma", sigma, 0.0, low_open=True)
-    amplitude = check_real("amplitude", amplitude)
+    amplitude = check_real("amplitude", amplitude, 0.0, low_open=True)
     mu = check_real("mu", mu)
     exponents = -0.5 * ((np.linspace(0.0, 1.0, n_torques // 2) - mu) / sigma) ** 2
     # the C library's exp: numpy's np.exp depends on the CPU (as its arctan2, see _atan2f)

@@ -1,5 +1,7 @@
 """The Python API's boundary: one set of checks, the same answer everywhere."""
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -22,6 +24,7 @@ from tabq.planning import (
 from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
+from tabq.runs import load_run, save_run
 from tabq.wrappers import (
     AngleFeatures,
     BoxBins,
@@ -55,6 +58,15 @@ def test_bool_checks_refuse_strings_and_numbers():
     for value in ("no", 0, None):
         with pytest.raises(TypeError, match="flag must be true or false"):
             check_bool("flag", value)
+
+
+@pytest.mark.parametrize("check", [check_int, check_real, check_bool])
+def test_a_refused_array_is_shown_on_one_short_line(check):
+    with pytest.raises(TypeError) as refusal:
+        check("x", np.zeros((16, 4)))
+    message = str(refusal.value)
+    assert message.startswith("x must be ") and "got ndarray array([[0., 0., " in message
+    assert "\n" not in message and len(message) < 120
 
 
 def frozen_lake():
@@ -113,6 +125,11 @@ def frozen_lake():
             lambda: gaussian_kernel_torques(amplitude=float("nan")),
             ValueError,
             "amplitude must be a finite number",
+        ),
+        (
+            lambda: gaussian_kernel_torques(amplitude=0),
+            ValueError,
+            r"amplitude must be a finite number in \(0.0, inf\), got 0.0",
         ),
         (
             lambda: q_learning(frozen_lake(), QLearningConfig(n_steps=10), seed=None),
@@ -280,6 +297,16 @@ def frozen_lake():
             "actions must hold real numbers, got dtype bool",
         ),
         (
+            lambda: DiscreteActions(gym.make("Pendulum-v1"), np.zeros((16, 4))),
+            ValueError,
+            r"actions must have shape \(n, 1\), one action a row, got \(16, 4\)",
+        ),
+        (
+            lambda: DiscreteActions(gym.make("Pendulum-v1"), 2.0),
+            ValueError,
+            r"actions must have shape \(n, 1\), one action a row, got \(\)",
+        ),
+        (
             lambda: angle_features(["1", "0", "0"]),
             TypeError,
             "an observation must hold real numbers, got dtype <U1",
@@ -407,7 +434,7 @@ def frozen_lake():
         (
             lambda: value_iteration(tabular_model(frozen_lake()), 0.9, tolerance=-1.0),
             ValueError,
-            r"tolerance must be a finite number in \[0.0, inf\], got -1.0",
+            r"tolerance must be a finite number in \[0.0, inf\), got -1.0",
         ),
         (
             lambda: angle_features(np.array([1.0, 0.0])),
@@ -427,3 +454,30 @@ def test_numpy_scalars_are_accepted_where_python_numbers_are():
         16,
         4,
     )
+
+
+def test_a_preset_of_numpy_scalars_is_stored_as_the_same_preset_of_python_numbers(tmp_path):
+    plain = get_preset("pendulum")
+    env = dataclasses.replace(
+        plain.env,
+        angle_features=np.bool_(True),
+        extra_top_bin=np.bool_(False),
+        bins=tuple(np.int64(n) for n in plain.env.bins),
+        actions=tuple(np.float64(a) for a in plain.env.actions),
+        time_buckets=np.int64(2),
+    )
+    learning = dataclasses.replace(
+        plain.learning,
+        gamma=np.float64(plain.learning.gamma),
+        n_steps=np.int64(plain.learning.n_steps),
+        random_ties=np.bool_(True),
+        truncation_is_terminal=np.bool_(False),
+    )
+    test = CheckpointTest(kind=plain.test.kind, length=np.int64(plain.test.length))
+    preset = dataclasses.replace(plain, env=env, learning=learning, test=test, n_envs=np.int64(2))
+    expected = dataclasses.replace(
+        plain, env=dataclasses.replace(plain.env, time_buckets=2), n_envs=2
+    )
+    assert preset == expected and Preset.from_dict(preset.to_dict()) == expected
+    q_table = np.zeros((expected.env.make().observation_space.n, len(plain.env.actions)))
+    assert load_run(save_run(tmp_path / "run.npz", q_table, preset, seed=0)).preset == expected

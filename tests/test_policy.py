@@ -81,8 +81,11 @@ def test_linear_decay_follows_its_formula():
 
 
 def test_linear_decay_refuses_bad_input():
-    with pytest.raises(ValueError, match="schedule n_steps must be an integer >= 1, got 0"):
+    bounds = r"schedule n_steps must be an integer in \[1, 9223372036854775807\]"
+    with pytest.raises(ValueError, match=f"{bounds}, got 0"):
         LinearDecay(n_steps=0)
+    with pytest.raises(ValueError, match=f"{bounds}, got an integer of 64 bits"):
+        LinearDecay(n_steps=2**63)  # past what the compiled engine's int64 step can reach
     with pytest.raises(ValueError, match="schedule floor must not exceed start"):
         LinearDecay(start=0.1, floor=0.5)
 

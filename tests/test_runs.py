@@ -343,6 +343,7 @@ def env_with(preset, **changes) -> dict:
         ({"time_buckets": 0}, ValueError, r"time_buckets must be an integer in \[1, 100\], got 0"),
         ({"time_buckets": 101}, ValueError, r"time_buckets must be an integer in \[1, 100\], got"),
         ({"bins": [10]}, ValueError, "FrozenLake-v1 is already tabular"),
+        ({"extra_top_bin": True}, ValueError, "bins, extra_top_bin, actions and angle features"),
         ({"surprise": 1}, ValueError, r"env has unknown fields \['surprise'\]"),
     ],
 )
@@ -351,6 +352,15 @@ def test_a_bad_env_in_a_run_file_is_refused_before_anything_is_built(
 ):
     with pytest.raises(error, match=message):
         load_run(write_run(tmp_path / "run.npz", env_with(preset, **env_changes)))
+
+
+def test_unknown_fields_are_named_in_one_short_line(tmp_path, preset):
+    data = {**preset.to_dict(), **{f"key{i}": 0 for i in range(1_000)}}
+    with pytest.raises(ValueError) as refusal:
+        load_run(write_run(tmp_path / "run.npz", data))
+    message = str(refusal.value)
+    assert "preset has unknown fields ['key0', 'key1', 'key2'] and 997 more; it takes" in message
+    assert len(message) < 300 and "\n" not in message
 
 
 @pytest.mark.parametrize(

@@ -157,7 +157,7 @@ def test_torque_sets_of_any_size_are_symmetric_and_odd_ones_hold_zero(n_torques)
     [
         ({"n_torques": 1}, r"n_torques must be an integer in \[2, 1000\], got 1"),
         ({"sigma": 0.0}, "sigma must be"),
-        ({"sigma": float("inf")}, r"sigma must be a finite number in \(0.0, inf\], got inf"),
+        ({"sigma": float("inf")}, r"sigma must be a finite number in \(0.0, inf\), got inf"),
     ],
 )
 def test_bad_torque_sets_are_refused(kwargs, message):
