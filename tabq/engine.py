@@ -38,7 +38,13 @@ from tabq.checks import (
 )
 from tabq.config import MAX_ENVS, UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
-from tabq.evaluation import EVALUATION_SEED, MAX_EVALUATION_EPISODES, MAX_TEST_LENGTH, keep_best
+from tabq.evaluation import (
+    EVALUATION_SEED,
+    MAX_EVALUATION_EPISODES,
+    MAX_EVALUATION_PLAYS,
+    MAX_TEST_LENGTH,
+    keep_best,
+)
 from tabq.learner import TrainResult
 from tabq.pcg64 import generator_states, skip_factors
 from tabq.planning import transition_arrays
@@ -399,9 +405,21 @@ def held_out_returns(
 
     Returns:
         Shape (R, n_episodes), or (n_episodes,) for one table.
+
+    Raises:
+        TypeError, ValueError: for tables that do not fit the env, or more than
+            :data:`tabq.evaluation.MAX_EVALUATION_PLAYS` (table, episode) pairs.
     """
     seed = check_int("seed", seed, 0)
     return _held_out_returns(env_model(env_config), q_tables, n_episodes, seed)
+
+
+def _check_plays(n_tables: int, n_episodes: int) -> None:
+    if n_tables * n_episodes > MAX_EVALUATION_PLAYS:
+        raise ValueError(
+            f"one evaluation plays at most {MAX_EVALUATION_PLAYS:,} (table, episode) pairs, "
+            f"got {n_tables:,} tables x {n_episodes:,} episodes"
+        )
 
 
 def _held_out_returns(model, q_tables, n_episodes: int, seeds: int | list[int]) -> np.ndarray:
@@ -417,6 +435,7 @@ def _held_out_returns(model, q_tables, n_episodes: int, seeds: int | list[int]) 
             f"({shape[0]}, {shape[1]}) for this env, got {q_tables.shape}"
         )
     check_q_table(stacked, shape, stacked=True)
+    _check_plays(len(stacked), n_episodes)
     seeds = [seeds] * len(stacked) if isinstance(seeds, int) else seeds
     if len(seeds) != len(stacked):
         raise ValueError(
@@ -466,6 +485,7 @@ class EpisodeTest:
     def __init__(self, env_config: EnvConfig, n_episodes: int, seeds: Sequence[int]):
         self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_TEST_LENGTH)
         self._next_seeds = check_seeds(seeds)
+        _check_plays(len(self._next_seeds), self.n_episodes)  # before training, not at a test
         self._model = env_model(env_config)
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:

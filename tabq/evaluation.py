@@ -41,6 +41,10 @@ TEST_SEED = 2_000_003
 """Periodic tests during training of seed ``s`` use ``TEST_SEED + s``: apart from both."""
 MAX_EVALUATION_EPISODES = 1_000_000
 """The most episodes one evaluation plays (their returns are held in memory)."""
+MAX_EVALUATION_PLAYS = 10_000_000
+"""The most (Q-table, episode) pairs one compiled evaluation plays: each holds two generator
+states and a return, 72 bytes, so 720 MB at most (10 tables of 1,000,000 episodes, or
+20,000 of 500)."""
 MAX_TEST_LENGTH = 1_000_000
 """The longest periodic test: episodes for an episode test, steps for the blog's."""
 

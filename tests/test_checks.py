@@ -102,6 +102,21 @@ def frozen_lake():
             r"q_tables must have shape \(n_runs, 16, 4\) or \(16, 4\) for this env, got \(2, 64",
         ),
         (
+            lambda: held_out_returns(EnvConfig("FrozenLake-v1"), np.zeros((11, 16, 4)), 10**6),
+            ValueError,
+            r"one evaluation plays at most 10,000,000 \(table, episode\) pairs, got 11 tables x "
+            "1,000,000 episodes",
+        ),
+        (
+            lambda: train_runs(
+                dataclasses.replace(get_preset("frozenlake"), test=CheckpointTest("episodes")),
+                range(10_001),
+                progress=False,
+            ),
+            ValueError,
+            "at most 10,000,000 .* pairs, got 10,001 tables x 1,000 episodes",
+        ),
+        (
             lambda: greedy_returns(frozen_lake(), np.zeros((16, 4), dtype=int), 3),
             TypeError,
             "a Q-table must be a float numpy array",
