@@ -246,7 +246,13 @@ class EnvConfig:
             TypeError, ValueError: for a ``render_mode`` the env does not offer (its class's
                 ``metadata["render_modes"]``, read before the env is built).
         """
-        check_choice(f"{self.id}'s render_mode", render_mode, (*_render_modes(self.id), None))
+        render_modes = _render_modes(self.id)
+        if not render_modes and isinstance(render_mode, str):
+            raise ValueError(
+                f"{self.id} renders nothing (it has no render modes), "
+                f"got render_mode {render_mode!r}"
+            )
+        check_choice(f"{self.id}'s render_mode", render_mode, (*render_modes, None))
         env = gym.make(self.id, render_mode=render_mode, **self.kwargs)
         if self.angle_features:
             env = AngleFeatures(env)

@@ -253,7 +253,9 @@ def test_recording_an_env_that_renders_nothing_is_refused_in_one_line(tmp_path):
     result = tabq("record", a_run(tmp_path, "maximization-bias"), "--gif", tmp_path / "a.gif")
     assert result.returncode == 2
     assert_one_line_error(
-        result, "error: tabq/MaximizationBias-v0's render_mode must be one of None, got 'rgb_array'"
+        result,
+        "error: tabq/MaximizationBias-v0 renders nothing (it has no render modes), got render_mode "
+        "'rgb_array'",
     )
     assert not (tmp_path / "a.gif").exists()
 
