@@ -210,8 +210,17 @@ def check_discrete_env(env: gym.Env) -> tuple[int, int]:
     return int(env.observation_space.n), int(env.action_space.n)
 
 
-def check_q_table(q_table, shape: tuple[int, int], stacked: bool = False) -> None:
-    """Check a Q-table (or, with ``stacked``, a stack of them) fits ``(n_states, n_actions)``.
+def check_q_table(
+    q_table, shape: tuple[int, int] | None = None, stacked: bool | None = False, fits: str = ""
+) -> None:
+    """Check a Q-table, or a stack of them, and that each table has shape ``shape``.
+
+    Args:
+        shape: ``(n_states, n_actions)``, or None for any non-empty table.
+        stacked: False for one table, True for a stack ``(n_runs, n_states, n_actions)``,
+            None for either, with any number of leading dimensions ``(..., n_states,
+            n_actions)``.
+        fits: what the shape must fit, for the message ("this env", "4 time buckets").
 
     Raises:
         TypeError: if it is not a float numpy array.
@@ -219,11 +228,12 @@ def check_q_table(q_table, shape: tuple[int, int], stacked: bool = False) -> Non
     """
     if not isinstance(q_table, np.ndarray) or q_table.dtype.kind != "f":
         raise TypeError(f"a Q-table must be a float numpy array, got {_describe(q_table)}")
-    expected = "(n_runs, {}, {})" if stacked else "({}, {})"
-    if q_table.ndim != 2 + stacked or q_table.shape[-2:] != tuple(shape):
-        raise ValueError(
-            f"Q-table must have shape {expected.format(*shape)} for this env, got {q_table.shape}"
-        )
+    leading = {False: [], True: ["n_runs"], None: ["..."]}[stacked]
+    dims = ["n_states", "n_actions"] if shape is None else [str(n) for n in shape]
+    n_dims_fit = q_table.ndim >= 2 if stacked is None else q_table.ndim == 2 + stacked
+    if not n_dims_fit or q_table.size == 0 or shape and q_table.shape[-2:] != tuple(shape):
+        expected = f"({', '.join(leading + dims)})" + (f" for {fits}" if fits else "")
+        raise ValueError(f"Q-table must have shape {expected}, got {q_table.shape}")
     if not np.all(np.isfinite(q_table)):
         raise ValueError("Q-table holds NaN or infinite values")
 

@@ -434,7 +434,7 @@ def _held_out_returns(model, q_tables, n_episodes: int, seeds: int | list[int]) 
             f"q_tables must have shape (n_runs, {shape[0]}, {shape[1]}) or "
             f"({shape[0]}, {shape[1]}) for this env, got {q_tables.shape}"
         )
-    check_q_table(stacked, shape, stacked=True)
+    check_q_table(stacked, shape, stacked=True, fits="this env")
     _check_plays(len(stacked), n_episodes)
     seeds = [seeds] * len(stacked) if isinstance(seeds, int) else seeds
     if len(seeds) != len(stacked):
@@ -522,7 +522,7 @@ class BlogTestRuns:
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
         shape = (self.n_runs, self._model.n_states, self._model.n_actions)
-        check_q_table(q_tables, shape[1:], stacked=True)
+        check_q_table(q_tables, shape[1:], stacked=True, fits="this env")
         if q_tables.shape != shape:
             raise ValueError(f"q_tables must have shape {shape}, got {q_tables.shape}")
         tables = np.ascontiguousarray(q_tables, dtype=np.float64)

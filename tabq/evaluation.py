@@ -67,7 +67,7 @@ def greedy_returns(
     """
     n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
     seed = check_int("seed", seed, 0)
-    check_q_table(q_table, check_discrete_env(env))
+    check_q_table(q_table, check_discrete_env(env), fits="this env")
     rng = np.random.default_rng(seed)
     returns = np.zeros(n_episodes)
     obs, _ = env.reset(seed=seed)

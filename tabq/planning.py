@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from tabq.checks import check_env, check_int, check_real
+from tabq.checks import check_env, check_int, check_q_table, check_real
 from tabq.wrappers import time_bucket, time_limit
 
 __all__ = [
@@ -163,18 +163,6 @@ def _check_model(model) -> None:
         )
 
 
-def _check_tables(q_table, shape: tuple[int, int] | None = None, note: str = "") -> None:
-    """One Q-table or a stack of them, (..., n_states, n_actions), finite, and ending in
-    ``shape`` where one is given."""
-    if not isinstance(q_table, np.ndarray):
-        raise TypeError(f"a Q-table must be a numpy array, got {type(q_table).__name__}")
-    if q_table.ndim < 2 or q_table.size == 0 or (shape and q_table.shape[-2:] != shape):
-        expected = "(n_states, n_actions)" if shape is None else str(shape)
-        raise ValueError(f"Q-table must have shape {expected}{note}, got {q_table.shape}")
-    if not np.all(np.isfinite(q_table)):
-        raise ValueError("Q-table holds NaN or infinite values")
-
-
 def _check_iterations(horizon, tolerance, max_iterations) -> None:
     """At most ``max_iterations`` backups, a horizon's included; a tolerance of at least 0."""
     check_int("max_iterations", max_iterations, 1)
@@ -256,7 +244,7 @@ def greedy_policy(q_table: np.ndarray) -> np.ndarray:
     Raises:
         TypeError, ValueError: if ``q_table`` is not a finite table or stack of them.
     """
-    _check_tables(q_table)
+    check_q_table(q_table, stacked=None)
     return _greedy_policy(q_table)
 
 
@@ -332,7 +320,7 @@ def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float =
         ValueError: if the Q-table's shape does not match the model, or it holds NaN.
     """
     _check_model(model)
-    _check_tables(q_table, (model.n_states, model.n_actions))
+    check_q_table(q_table, (model.n_states, model.n_actions), stacked=None, fits="this model")
     values = policy_values(model, _greedy_policy(q_table), gamma, horizon=model.horizon)
     returns = values @ model.initial_distribution
     return float(returns) if q_table.ndim == 2 else returns
@@ -353,9 +341,8 @@ def time_bucket_greedy_return(
     if model.horizon is None:
         raise ValueError("a time-aware policy needs a model with a time limit")
     check_int("n_buckets", n_buckets, 1, model.horizon)
-    _check_tables(
-        q_table, (model.n_states * n_buckets, model.n_actions), f" for {n_buckets} time buckets"
-    )
+    shape = (model.n_states * n_buckets, model.n_actions)
+    check_q_table(q_table, shape, stacked=None, fits=f"{n_buckets} time buckets")
     check_real("gamma", gamma, 0.0, 1.0)
     stacked = q_table.reshape(*q_table.shape[:-2], model.n_states, n_buckets, model.n_actions)
     policies = _greedy_policy(np.moveaxis(stacked, -2, 0))  # (n_buckets, ..., S, A)

@@ -41,7 +41,7 @@ def record_frames(
         raise ValueError(
             f'recording needs an env made with render_mode="rgb_array", got {env.render_mode!r}'
         )
-    check_q_table(q_table, check_discrete_env(env))
+    check_q_table(q_table, check_discrete_env(env), fits="this env")
     n_episodes = check_int("n_episodes", n_episodes, 1)
     downsample = check_int("downsample", downsample, 1)
     seed = check_int("seed", seed, 0)

@@ -94,7 +94,7 @@ def save_run(
     if best_test_score is not None:
         best_test_score = check_real("best_test_score", best_test_score)
     env = preset.env.make()
-    check_q_table(q_table, check_discrete_env(env))
+    check_q_table(q_table, check_discrete_env(env), fits="this env")
     env.close()
     config = {
         "format": RUN_FORMAT,

@@ -226,7 +226,17 @@ def frozen_lake():
         (
             lambda: exact_greedy_return(tabular_model(frozen_lake()), [[0.0] * 4] * 16),
             TypeError,
-            "a Q-table must be a numpy array, got list",
+            "a Q-table must be a float numpy array, got list",
+        ),
+        (
+            lambda: exact_greedy_return(tabular_model(frozen_lake()), np.zeros((16, 4), int)),
+            TypeError,
+            r"a Q-table must be a float numpy array, got ndarray array\(\[\[0, 0, 0, 0\], ",
+        ),
+        (
+            lambda: exact_greedy_return(tabular_model(frozen_lake()), np.zeros((3, 64, 4))),
+            ValueError,
+            r"Q-table must have shape \(\.\.\., 16, 4\) for this model, got \(3, 64, 4\)",
         ),
         (
             lambda: time_bucket_greedy_return("model", np.zeros((64, 4)), 4),
@@ -358,16 +368,30 @@ def frozen_lake():
             ValueError,
             r"expected one random key per action, shape \(4,\), got \(3,\)",
         ),
-        (lambda: greedy_policy(None), TypeError, "a Q-table must be a numpy array, got NoneType"),
+        (
+            lambda: greedy_policy(None),
+            TypeError,
+            "a Q-table must be a float numpy array, got NoneType",
+        ),
         (
             lambda: greedy_policy(np.zeros(4)),
             ValueError,
-            r"Q-table must have shape \(n_states, n_actions\), got \(4,\)",
+            r"Q-table must have shape \(\.\.\., n_states, n_actions\), got \(4,\)",
+        ),
+        (
+            lambda: greedy_policy(np.zeros((0, 4))),
+            ValueError,
+            r"Q-table must have shape \(\.\.\., n_states, n_actions\), got \(0, 4\)",
         ),
         (
             lambda: time_bucket_greedy_return(tabular_model(frozen_lake()), [[0.0] * 4] * 64, 4),
             TypeError,
-            "a Q-table must be a numpy array, got list",
+            "a Q-table must be a float numpy array, got list",
+        ),
+        (
+            lambda: time_bucket_greedy_return(tabular_model(frozen_lake()), np.zeros((16, 4)), 4),
+            ValueError,
+            r"Q-table must have shape \(\.\.\., 64, 4\) for 4 time buckets, got \(16, 4\)",
         ),
         (
             lambda: time_bucket_greedy_return(

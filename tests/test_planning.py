@@ -123,7 +123,7 @@ def test_a_transition_table_that_does_not_sum_to_one_is_refused():
 @pytest.mark.parametrize(
     "q_table, message",
     [
-        (np.zeros((16, 3)), r"must have shape \(16, 4\), got \(16, 3\)"),
+        (np.zeros((16, 3)), r"must have shape \(\.\.\., 16, 4\) for this model, got \(16, 3\)"),
         (np.full((16, 4), np.nan), "NaN"),
     ],
 )
