@@ -123,8 +123,11 @@ def _render_modes(env_id: str) -> list[str]:
 
 
 def _check_reward_schedule(value) -> tuple:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise TypeError(f"reward_schedule must be 3 numbers (goal, hole, frozen), got {value!r}")
+    expected = "reward_schedule must be 3 numbers (goal, hole, frozen)"
+    if not isinstance(value, (list, tuple)):
+        raise TypeError(f"{expected}, got {type(value).__name__}")
+    if len(value) != 3:
+        raise ValueError(f"{expected}, got {len(value)} entries")
     return tuple(check_real("reward_schedule entry", entry, -1e6, 1e6) for entry in value)
 
 

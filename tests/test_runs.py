@@ -11,7 +11,7 @@ import pytest
 from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.envs import EnvConfig
 from tabq.presets import get_preset, train_preset, with_learning
-from tabq.runs import RUN_FORMAT, load_run, save_run
+from tabq.runs import MAX_FILE_BYTES, RUN_FORMAT, load_run, save_run
 
 from .conftest import RECIPES_WITH_EVERY_OPTION
 
@@ -187,6 +187,51 @@ def test_a_damaged_compressed_run_file_is_refused(tmp_path, preset, compression)
         load_run(path)
 
 
+def zip_of(path, q_table: bytes, config: bytes):
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("config.npy", config)
+        archive.writestr("q_table.npy", q_table)
+    return path
+
+
+def npy(array, version=None) -> bytes:
+    buffer = io.BytesIO()
+    np.lib.format.write_array(buffer, array, version=version)
+    return buffer.getvalue()
+
+
+def test_a_file_larger_than_any_run_file_is_refused_unread(tmp_path):
+    path = tmp_path / "run.npz"
+    with path.open("wb") as file:  # sparse: no disk is written
+        file.truncate(MAX_FILE_BYTES + 1)
+    with pytest.raises(ValueError, match=f"larger than any run file \\({MAX_FILE_BYTES:,} bytes"):
+        load_run(path)
+
+
+def test_an_npy_member_of_an_unknown_format_version_is_refused(tmp_path, preset):
+    path = zip_of(
+        tmp_path / "run.npz",
+        npy(np.zeros((16, 4)), version=(3, 0)),
+        npy(np.array(config_json(preset))),
+    )
+    with pytest.raises(ValueError, match=r"unsupported npy format version \(3, 0\)"):
+        load_run(path)
+
+
+def test_a_table_shorter_than_its_header_says_is_refused(tmp_path, preset):
+    table = npy(np.zeros((16, 4)))[:-8]  # the last float cut off
+    path = zip_of(tmp_path / "run.npz", table, npy(np.array(config_json(preset))))
+    with pytest.raises(ValueError, match="q_table.npy is truncated: 504 of 512 bytes"):
+        load_run(path)
+
+
+def test_a_table_of_another_envs_shape_is_refused(tmp_path, preset):
+    path = zip_of(tmp_path / "run.npz", npy(np.zeros((64, 4))), npy(np.array(config_json(preset))))
+    message = r"q_table has shape \(64, 4\) but its env FrozenLake-v1 needs .* = \(16, 4\)"
+    with pytest.raises(ValueError, match=message):
+        load_run(path)
+
+
 def test_an_object_array_is_refused_and_never_unpickled(tmp_path, preset):
     class Boom:
         def __reduce__(self):
@@ -345,6 +390,32 @@ def env_with(preset, **changes) -> dict:
         ({"bins": [10]}, ValueError, "FrozenLake-v1 is already tabular"),
         ({"extra_top_bin": True}, ValueError, "bins, extra_top_bin, actions and angle features"),
         ({"surprise": 1}, ValueError, r"env has unknown fields \['surprise'\]"),
+        ({"kwargs": {"map_name": "4x4", "desc": ["SG"]}}, ValueError, "give desc or map_name, "),
+        (
+            {"id": "CliffWalking-v1", "kwargs": {}},
+            ValueError,
+            r"CliffWalking-v1 has no time limit; give max_episode_steps \(1 to 100000\)",
+        ),
+        (
+            {"id": "Pendulum-v1", "kwargs": {}},
+            ValueError,
+            "Pendulum-v1 is tabular only with bins and actions; give both",
+        ),
+        (
+            {"kwargs": {"reward_schedule": [1, 0]}},
+            ValueError,
+            r"reward_schedule must be 3 numbers \(goal, hole, frozen\), got 2 entries$",
+        ),
+        (
+            {"kwargs": {"reward_schedule": "1, 0, 0"}},
+            TypeError,
+            r"reward_schedule must be 3 numbers \(goal, hole, frozen\), got str$",
+        ),
+        (
+            {"id": "Pendulum-v1", "kwargs": {}, "bins": [], "actions": [0.0, 1.0]},
+            ValueError,
+            "bins must have 1 to 3 entries, got 0",
+        ),
     ],
 )
 def test_a_bad_env_in_a_run_file_is_refused_before_anything_is_built(
