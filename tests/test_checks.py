@@ -73,6 +73,17 @@ def frozen_lake():
     return gym.make("FrozenLake-v1")
 
 
+class StatesFromOne(gym.ObservationWrapper):
+    """FrozenLake's states numbered 1 to 16."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.observation_space = gym.spaces.Discrete(16, start=1)
+
+    def observation(self, observation):
+        return observation + 1
+
+
 @pytest.mark.parametrize(
     "call, error, message",
     [
@@ -190,6 +201,11 @@ def frozen_lake():
             lambda: bootstrap_ci(np.array([0.5, np.nan, 0.7])),
             ValueError,
             "a bootstrap over seeds needs finite values, got NaN or infinite ones",
+        ),
+        (
+            lambda: q_learning(StatesFromOne(frozen_lake()), QLearningConfig(n_steps=10), seed=0),
+            ValueError,
+            r"the observation space must start at 0, got Discrete\(16, start=1\)",
         ),
         (
             lambda: train_runs_on_engine("FrozenLake-v1", QLearningConfig(n_steps=10), seeds=[0]),

@@ -113,6 +113,13 @@ def test_an_env_without_a_transition_table_is_refused():
         tabular_model(gym.make("CartPole-v1"))
 
 
+def test_an_env_without_a_start_distribution_is_refused():
+    env = gym.make("FrozenLake-v1")
+    del env.unwrapped.initial_state_distrib
+    with pytest.raises(ValueError, match="has no initial_state_distrib to start planning from"):
+        tabular_model(env)
+
+
 def test_a_transition_table_that_does_not_sum_to_one_is_refused():
     env = gym.make("FrozenLake-v1")
     env.unwrapped.P[5] = {a: [(0.5, 5, 0.0, True)] for a in range(4)}

@@ -67,6 +67,11 @@ def test_band_draws_the_mean_over_seeds():
             "ax must be a matplotlib Axes or None, got str",
         ),
         (
+            lambda: rolling_mean(np.zeros((2, 3)), 1),
+            ValueError,
+            r"values must be one-dimensional, got shape \(2, 3\)",
+        ),
+        (
             lambda: rolling_mean(None, 2),
             TypeError,
             "values must hold real numbers, got dtype object",

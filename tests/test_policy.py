@@ -50,6 +50,14 @@ def test_exponential_decay_follows_its_formula():
     assert schedule.steps_to_floor == 4
 
 
+@pytest.mark.parametrize("schedule", [ExponentialDecay(factor=1.0), ExponentialDecay(floor=0.0)])
+def test_a_schedule_that_never_reaches_its_floor_says_so(schedule):
+    # a factor of 1 keeps epsilon at its start; a floor of 0 is reached only where the powers
+    # underflow, not by the formula
+    with pytest.raises(ValueError, match="this schedule never reaches its floor"):
+        _ = schedule.steps_to_floor
+
+
 def test_the_blogs_schedule_reaches_its_floor_after_46051_steps():
     schedule = ExponentialDecay()
     assert (schedule.start, schedule.factor, schedule.floor) == (1.0, 0.99995, 0.1)

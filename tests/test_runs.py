@@ -425,6 +425,14 @@ def test_a_bad_env_in_a_run_file_is_refused_before_anything_is_built(
         load_run(write_run(tmp_path / "run.npz", env_with(preset, **env_changes)))
 
 
+def test_an_allowed_id_this_gymnasium_does_not_register_is_refused(monkeypatch):
+    monkeypatch.delitem(gym.registry, "Taxi-v4")
+    with pytest.raises(
+        ValueError, match=f"Taxi-v4 is not registered in gymnasium {gym.__version__}"
+    ):
+        EnvConfig("Taxi-v4")
+
+
 def test_unknown_fields_are_named_in_one_short_line(tmp_path, preset):
     data = {**preset.to_dict(), **{f"key{i}": 0 for i in range(1_000)}}
     with pytest.raises(ValueError) as refusal:

@@ -91,6 +91,11 @@ def test_bounds_can_be_overridden_per_dimension():
         ({"bins": 10, "low": [None, None, -np.inf]}, ValueError, "low must be a finite number"),
         ({"bins": 10, "high": [None, "1", None]}, TypeError, "high must be a real number, got str"),
         (
+            {"bins": 10, "low": [None, -1.0]},
+            ValueError,
+            r"low needs 3 entries \(None keeps the space's\), got \[None, -1.0\]",
+        ),
+        (
             {"bins": 2**21},  # (2^21)^3 = 2^63 states: int64 strides and counts would wrap
             ValueError,
             r"bins \(2097152, 2097152, 2097152\) make 9,223,372,036,854,775,808 states, more",
@@ -111,6 +116,11 @@ def test_bounds_can_be_overridden_per_dimension():
 def test_bad_bins_and_bounds_are_refused(kwargs, error, message):
     with pytest.raises(error, match=message):
         DiscretizeBox(gym.make("Pendulum-v1"), **kwargs)
+
+
+def test_bounds_of_two_shapes_are_refused():
+    with pytest.raises(ValueError, match=r"low and high differ in shape: \(2,\), \(1,\)"):
+        BoxBins(low=[0.0, 0.0], high=[1.0], bins=4)
 
 
 def test_infinite_bounds_need_an_override():
