@@ -8,15 +8,17 @@ import pytest
 
 from tabq.checks import check_bool, check_int, check_real
 from tabq.config import CheckpointTest, Preset, QLearningConfig
-from tabq.engine import EpisodeTest, held_out_returns
+from tabq.engine import BlogTestRuns, EpisodeTest, held_out_returns
 from tabq.engine import train_runs as train_runs_on_engine
 from tabq.envs import EnvConfig
 from tabq.evaluation import BlogTest, ExactTest, bootstrap_ci, greedy_returns, keep_best
 from tabq.learner import q_learning
+from tabq.pcg64 import generator_states
 from tabq.planning import (
     exact_greedy_return,
     greedy_policy,
     optimal_return,
+    policy_values,
     tabular_model,
     time_bucket_greedy_return,
     value_iteration,
@@ -25,6 +27,7 @@ from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import get_preset, train_preset, train_runs
 from tabq.recording import record_frames
 from tabq.runs import load_run, save_run
+from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import (
     AngleFeatures,
     BoxBins,
@@ -201,6 +204,55 @@ class StatesFromOne(gym.ObservationWrapper):
             lambda: bootstrap_ci(np.array([0.5, np.nan, 0.7])),
             ValueError,
             "a bootstrap over seeds needs finite values, got NaN or infinite ones",
+        ),
+        (
+            lambda: train_runs_on_engine(
+                EnvConfig("FrozenLake-v1"),
+                QLearningConfig(n_steps=10, callback_freq=5),
+                seeds=[0, 1],
+                callback=lambda q_tables: [0.5],
+                progress=False,
+            ),
+            ValueError,
+            r"callback must return 2 scores, got \(1,\)",
+        ),
+        (
+            lambda: BlogTestRuns(EnvConfig("FrozenLake-v1"), 10, seeds=[0, 1])(
+                np.zeros((3, 16, 4))
+            ),
+            ValueError,
+            r"q_tables must have shape \(2, 16, 4\), got \(3, 16, 4\)",
+        ),
+        (
+            lambda: generator_states([np.random.Generator(np.random.MT19937(0))]),
+            TypeError,
+            "expected PCG64 generators, got <numpy.random._mt19937.MT19937",
+        ),
+        (
+            lambda: policy_values(
+                tabular_model(frozen_lake()), np.full((16, 4), 0.25), gamma=1.0, max_iterations=3
+            ),
+            ValueError,
+            "policy evaluation did not converge in 3 iterations",
+        ),
+        (
+            lambda: time_bucket_greedy_return(
+                tabular_model(frozen_lake().unwrapped), np.zeros((64, 4)), 4
+            ),
+            ValueError,
+            "a time-aware policy needs a model with a time limit",
+        ),
+        (
+            lambda: record_frames(
+                gym.make("FrozenLake-v1", render_mode="rgb_array").unwrapped, np.zeros((16, 4))
+            ),
+            ValueError,
+            "recording needs an env with a time limit: an episode must end",
+        ),
+        (
+            lambda: EnvConfig(MAXIMIZATION_BIAS_ID).make(render_mode="rgb_array"),
+            ValueError,
+            "tabq/MaximizationBias-v0 renders nothing .*, got render_mode 'rgb_array'",
         ),
         (
             lambda: q_learning(StatesFromOne(frozen_lake()), QLearningConfig(n_steps=10), seed=0),

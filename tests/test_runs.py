@@ -232,6 +232,39 @@ def test_a_table_of_another_envs_shape_is_refused(tmp_path, preset):
         load_run(path)
 
 
+def test_a_directory_is_not_a_run_file(tmp_path):
+    with pytest.raises(ValueError, match="is not a run file: it is not a regular file"):
+        load_run(tmp_path)
+
+
+def test_a_config_that_is_not_one_string_is_refused(tmp_path):
+    path = zip_of(tmp_path / "run.npz", npy(np.zeros((16, 4))), npy(np.zeros(3)))
+    with pytest.raises(ValueError, match=r"config must be a JSON string, got float64 of shape \(3"):
+        load_run(path)
+
+
+def test_a_config_of_another_format_is_refused(tmp_path, preset):
+    path = write_run(tmp_path / "run.npz", preset.to_dict(), format="tabq-run/1")
+    with pytest.raises(ValueError, match="config is not a tabq-run/2 configuration"):
+        load_run(path)
+
+
+def test_a_zip_whose_end_record_hides_a_member_is_refused(tmp_path, preset):
+    """The end record says two members; the directory zipfile reads holds three."""
+    path = tmp_path / "run.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("q_table.npy", npy(np.zeros((16, 4))))
+        archive.writestr("config.npy", npy(np.array(config_json(preset))))
+        archive.writestr("extra.npy", npy(np.zeros(1)))
+    data = bytearray(path.read_bytes())
+    end = data.rfind(b"PK\x05\x06")
+    data[end + 8 : end + 12] = (2).to_bytes(2, "little") * 2  # entries on this disk, in all
+    path.write_bytes(data)
+    assert len(zipfile.ZipFile(path).namelist()) == 3
+    with pytest.raises(ValueError, match="it must hold exactly q_table.npy and config.npy$"):
+        load_run(path)
+
+
 def test_an_object_array_is_refused_and_never_unpickled(tmp_path, preset):
     class Boom:
         def __reduce__(self):
@@ -390,6 +423,7 @@ def env_with(preset, **changes) -> dict:
         ({"bins": [10]}, ValueError, "FrozenLake-v1 is already tabular"),
         ({"extra_top_bin": True}, ValueError, "bins, extra_top_bin, actions and angle features"),
         ({"surprise": 1}, ValueError, r"env has unknown fields \['surprise'\]"),
+        ({"kwargs": {"desc": "SFFG"}}, TypeError, "desc must be a list of strings, got str"),
         ({"kwargs": {"map_name": "4x4", "desc": ["SG"]}}, ValueError, "give desc or map_name, "),
         (
             {"id": "CliffWalking-v1", "kwargs": {}},
@@ -477,6 +511,7 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
         ({"alpha": {"kind": {}}}, TypeError, "alpha kind must be one of exponential, linear, got"),
         ({"alpha": {"kind": "cosine"}}, ValueError, "alpha kind must be one of .*, got 'cosine'"),
         ({"gamma": float("nan")}, ValueError, "gamma must be a finite number"),
+        ({"epsilon": 0.1}, TypeError, "epsilon must be a JSON object, got float"),
     ],
 )
 def test_bad_learning_fields_are_refused(tmp_path, preset, learning_changes, error, message):
@@ -484,6 +519,22 @@ def test_bad_learning_fields_are_refused(tmp_path, preset, learning_changes, err
     data["learning"] = {**data["learning"], **learning_changes}
     with pytest.raises(error, match=message):
         load_run(write_run(tmp_path / "run.npz", data))
+
+
+@pytest.mark.parametrize(
+    "dropped, changes, error, message",
+    [
+        ((), {"env": ["FrozenLake-v1"]}, TypeError, "env must be a JSON object, got list"),
+        (("name",), {}, ValueError, "preset lacks name$"),
+        (("env", "learning"), {}, ValueError, "preset lacks env, learning$"),
+    ],
+)
+def test_a_preset_missing_or_misshapen_is_refused(
+    tmp_path, preset, dropped, changes, error, message
+):
+    data = {key: value for key, value in preset.to_dict().items() if key not in dropped}
+    with pytest.raises(error, match=message):
+        load_run(write_run(tmp_path / "run.npz", {**data, **changes}))
 
 
 def test_an_interrupted_write_leaves_the_old_file_intact_and_no_half_file(
