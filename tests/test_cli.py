@@ -144,6 +144,15 @@ def test_non_positive_counts_are_refused(tmp_path, flag):
     )
 
 
+@pytest.mark.parametrize("flag, value", [("--steps", "1e6"), ("--seed", "1.5")])
+def test_counts_that_are_not_integers_are_refused(flag, value):
+    expected = "a positive integer" if flag == "--steps" else "a non-negative integer"
+    assert_one_line_error(
+        tabq("train", "frozenlake", flag, value),
+        f"argument {flag}: expected {expected}, got '{value}'",
+    )
+
+
 def test_a_missing_run_file_is_one_line(tmp_path):
     assert_one_line_error(tabq("evaluate", tmp_path / "missing.npz"), "run file not found")
 

@@ -43,6 +43,26 @@ def test_a_symlink_is_refused_and_its_target_untouched(tmp_path):
     assert link.is_symlink() and target.read_bytes() == b"keep"
 
 
+def test_a_path_made_a_symlink_during_the_write_is_refused_and_left(tmp_path, monkeypatch):
+    """The path checked as a regular file becomes a symlink while the data is written."""
+    target = tmp_path / "target.bin"
+    target.write_bytes(b"keep")
+    path = tmp_path / "result.bin"
+    path.write_bytes(b"old")
+    flush_to_disk = os.fsync
+
+    def swapped_for_a_symlink(fd):
+        flush_to_disk(fd)
+        path.unlink()
+        path.symlink_to(target)
+
+    monkeypatch.setattr(os, "fsync", swapped_for_a_symlink)
+    with pytest.raises(ValueError, match="result.bin: it is no longer a regular file"):
+        write_atomically(path, b"new")
+    assert path.is_symlink() and target.read_bytes() == b"keep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.bin", "target.bin"]
+
+
 def test_a_directory_is_refused(tmp_path):
     with pytest.raises(ValueError, match="it is a directory"):
         write_atomically(tmp_path, b"data")
