@@ -92,6 +92,27 @@ def test_finite_horizon_policy_evaluation_by_hand():
     assert policy_values(model, shortest, horizon=5)[0] == 0.0
 
 
+def test_discounted_policy_evaluation_to_convergence_solves_the_linear_system():
+    # V = r_pi + gamma P_pi V, so V = (I - gamma P_pi)^-1 r_pi: the uniform policy, gamma 0.9
+    model = tabular_model(gym.make("FrozenLake-v1"))
+    uniform = np.full((16, 4), 0.25)
+    reward = (uniform * model.expected_reward).sum(axis=1)
+    transition = np.einsum("sa,sat->st", uniform, model.continue_prob)
+    solved = np.linalg.solve(np.eye(16) - 0.9 * transition, reward)
+    np.testing.assert_allclose(policy_values(model, uniform, gamma=0.9), solved, atol=1e-11)
+    assert solved.max() > 0.1  # (the goal's neighbours are worth something)
+
+
+def test_one_table_gives_a_float_and_a_stack_an_array_of_its_shape():
+    model = tabular_model(gym.make("FrozenLake-v1"))
+    one = exact_greedy_return(model, np.zeros((16, 4)))
+    stack = exact_greedy_return(model, np.zeros((2, 3, 16, 4)))
+    assert type(one) is float and stack.shape == (2, 3) and np.all(stack == one)
+    bucketed = time_bucket_greedy_return(model, np.zeros((2, 64, 4)), 4)
+    assert type(time_bucket_greedy_return(model, np.zeros((64, 4)), 4)) is float
+    assert bucketed.shape == (2,)
+
+
 @pytest.mark.parametrize("q_table_kind", ["optimal", "all-zero (uniform random)"])
 def test_exact_policy_evaluation_agrees_with_monte_carlo(q_table_kind):
     env = gym.make("FrozenLake-v1")
