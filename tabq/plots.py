@@ -22,9 +22,9 @@ __all__ = [
     "rolling_mean",
 ]
 
-FROZENLAKE_ARROWS = {0: (-1, 0), 1: (0, -1), 2: (1, 0), 3: (0, 1)}
-"""FrozenLake's actions as (dx, dy) on the map drawn with row 0 at the top:
-LEFT, DOWN, RIGHT, UP."""
+FROZENLAKE_ARROWS = {0: (-1, 0), 1: (0, 1), 2: (1, 0), 3: (0, -1)}
+"""FrozenLake's actions LEFT, DOWN, RIGHT, UP as (dx, dy) = (column, row) steps on the map
+as ``imshow`` draws it, row 0 at the top (y grows downward: DOWN is +1)."""
 
 
 MAX_SCHEDULE_POINTS = 10_000_000
@@ -148,15 +148,11 @@ def plot_frozenlake_policy(
         row_q = q_table[state]
         for action in np.flatnonzero(row_q == row_q.max()):
             dx, dy = FROZENLAKE_ARROWS[int(action)]
-            ax.arrow(
-                col - 0.2 * dx,
-                row - 0.2 * dy,
-                0.2 * dx,
-                0.2 * dy,
-                head_width=0.15,
-                head_length=0.12,
-                color="white",
-                length_includes_head=False,
+            ax.annotate(  # an arrow from (xytext) to (xy) through the tile's centre
+                "",
+                xy=(col + 0.3 * dx, row + 0.3 * dy),
+                xytext=(col - 0.3 * dx, row - 0.3 * dy),
+                arrowprops={"arrowstyle": "-|>", "color": "white", "lw": 1.5},
             )
         if tile == "S":
             ax.text(col - 0.35, row - 0.3, "S", color="white", fontsize=9)

@@ -1,13 +1,16 @@
 """The plotting helpers: the numbers they draw, checked by hand, and their bad arguments."""
 
+import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from matplotlib.text import Annotation
 
 from tabq.plots import (
     plot_band,
     plot_cliffwalking_paths,
     plot_epsilon_schedule,
+    plot_frozenlake_policy,
     plot_gaussian_kernel,
     plot_learning_curve,
     plot_pendulum_map,
@@ -44,6 +47,41 @@ def test_band_draws_the_mean_over_seeds():
     values = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 6.0, 9.0]])  # median 0
     _, y = plot_band([1, 2, 3], values).lines[0].get_data()
     np.testing.assert_allclose(y, [1.0, 2.0, 3.0])
+
+
+def arrows_by_tile(ax) -> dict:
+    """Each arrow the policy plot drew, as (tile column, tile row): (dx, dy) of its head."""
+    arrows = {}
+    for arrow in (text for text in ax.texts if isinstance(text, Annotation)):
+        (head_x, head_y), (tail_x, tail_y) = arrow.xy, arrow.xyann
+        tile = (round((head_x + tail_x) / 2), round((head_y + tail_y) / 2))
+        arrows.setdefault(tile, []).append((np.sign(head_x - tail_x), np.sign(head_y - tail_y)))
+    return arrows
+
+
+@pytest.mark.parametrize("action", [0, 1, 2, 3])
+def test_the_policy_arrow_points_where_gymnasium_moves(action):
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    env.reset(seed=0)
+    env.unwrapped.s = 9  # row 2, column 1: frozen, with room to move every way
+    next_state = env.step(action)[0]
+    (row, col), (next_row, next_col) = divmod(9, 4), divmod(next_state, 4)
+    q_table = np.zeros((16, 4))
+    q_table[:, action] = 1.0
+    arrows = arrows_by_tile(plot_frozenlake_policy(env.unwrapped.desc, q_table))
+    assert arrows[(col, row)] == [(next_col - col, next_row - row)]
+
+
+def test_the_policy_plot_draws_every_tied_action_and_the_state_values():
+    desc = gym.make("FrozenLake-v1").unwrapped.desc  # 4 holes and the goal: 11 tiles to act on
+    q_table = np.zeros((16, 4))
+    q_table[0] = [0.5, 0.2, 0.5, 0.1]  # LEFT and RIGHT tie at the start
+    ax = plot_frozenlake_policy(desc, q_table)
+    arrows = arrows_by_tile(ax)
+    assert arrows[(0, 0)] == [(-1, 0), (1, 0)]
+    assert sum(len(tile) for tile in arrows.values()) == 2 + 10 * 4  # all-zero rows: 4 ties
+    assert {(1, 1), (3, 1), (3, 2), (0, 3), (3, 3)}.isdisjoint(arrows)  # holes, the goal
+    np.testing.assert_array_equal(ax.images[0].get_array(), q_table.max(axis=1).reshape(4, 4))
 
 
 @pytest.mark.parametrize(
