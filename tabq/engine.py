@@ -185,8 +185,7 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
 def _schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tuple:
     """A schedule (epsilon's, or alpha's) as the compiled ``_scheduled`` takes it, ``(kind,
     start, parameter, floor, floor_step)``, with the first step from which it returns its
-    floor: the schedule's ``steps_to_floor``, moved a step at a time until the schedule's own
-    floating-point arithmetic agrees. A constant ``x`` is its floor from step 0."""
+    floor (its ``steps_to_floor``). A constant ``x`` is its floor from step 0."""
     if isinstance(schedule, float):
         return 1, schedule, 1.0, schedule, 0
     if isinstance(schedule, ExponentialDecay):
@@ -197,11 +196,6 @@ def _schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tup
         floor_step = schedule.steps_to_floor
     except ValueError:  # it never reaches its floor
         floor_step = np.iinfo(np.int64).max
-    else:
-        while floor_step > 0 and schedule(floor_step - 1) <= schedule.floor:
-            floor_step -= 1
-        while schedule(floor_step) > schedule.floor:
-            floor_step += 1
     return kind, float(schedule.start), parameter, float(schedule.floor), int(floor_step)
 
 

@@ -93,6 +93,18 @@ def _check_step(step) -> None:
         check_int("a schedule's step", step, 0, MAX_SCHEDULE_STEP)  # raises, with its message
 
 
+def _first_step_at_floor(schedule, estimate: int) -> int:
+    """The first step at which ``schedule`` returns its floor, found from ``estimate`` (the
+    formula's answer in exact arithmetic) a step at a time in the schedule's own floating-point
+    arithmetic, which can put it a step either side."""
+    step = estimate
+    while step > 0 and schedule(step - 1) <= schedule.floor:
+        step -= 1
+    while schedule(step) > schedule.floor:
+        step += 1
+    return step
+
+
 def _check_start_and_floor(schedule) -> None:
     start = check_real("schedule start", schedule.start, 0.0, 1.0)
     floor = check_real("schedule floor", schedule.floor, 0.0, 1.0)
@@ -137,12 +149,18 @@ class ExponentialDecay:
 
     @property
     def steps_to_floor(self) -> int:
-        """The first step at which epsilon equals the floor."""
+        """The first step at which epsilon equals the floor, ``ceil(ln(floor / start) /
+        ln(factor))`` in exact arithmetic.
+
+        Raises:
+            ValueError: for a factor of 1 or a floor of 0, which it never reaches.
+        """
         if self.floor >= self.start:
             return 0
         if self.factor == 1.0 or self.floor == 0.0:
             raise ValueError("this schedule never reaches its floor")
-        return math.ceil(math.log(self.floor / self.start) / math.log(self.factor))
+        estimate = math.ceil(math.log(self.floor / self.start) / math.log(self.factor))
+        return _first_step_at_floor(self, estimate)
 
 
 @dataclass(frozen=True)
@@ -176,5 +194,5 @@ class LinearDecay:
 
     @property
     def steps_to_floor(self) -> int:
-        """The first step at which epsilon equals the floor."""
-        return self.n_steps
+        """The first step at which epsilon equals the floor, ``n_steps`` in exact arithmetic."""
+        return _first_step_at_floor(self, self.n_steps)

@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 
@@ -48,6 +50,30 @@ def test_exponential_decay_follows_its_formula():
     # 1, 0.5, 0.25, 0.125, then the floor
     assert [schedule(t) for t in range(5)] == [1.0, 0.5, 0.25, 0.125, 0.1]
     assert schedule.steps_to_floor == 4
+
+
+@given(
+    start=st.floats(0.01, 1.0),
+    factor=st.floats(0.5, 0.99999),
+    floor_share=st.floats(0.001, 0.999),  # the floor as a share of the start
+)
+def test_steps_to_floor_is_the_first_step_at_the_floor(start, factor, floor_share):
+    schedule = ExponentialDecay(start=start, factor=factor, floor=start * floor_share)
+    steps = schedule.steps_to_floor
+    assert schedule(steps) == schedule.floor < schedule(steps - 1)
+
+
+@given(
+    start=st.floats(0.01, 1.0),
+    floor_share=st.floats(0.0, 0.999),
+    n_steps=st.integers(1, 2**62),
+)
+def test_a_linear_schedules_steps_to_floor_is_the_first_step_at_the_floor(
+    start, floor_share, n_steps
+):
+    schedule = LinearDecay(start=start, floor=start * floor_share, n_steps=n_steps)
+    steps = schedule.steps_to_floor
+    assert schedule(steps) == schedule.floor < schedule(steps - 1)
 
 
 @pytest.mark.parametrize("schedule", [ExponentialDecay(factor=1.0), ExponentialDecay(floor=0.0)])
