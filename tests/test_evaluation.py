@@ -95,6 +95,8 @@ def test_keep_best_copies_only_an_improvement():
     assert best == 0.6 and np.all(best_q_table == 1)
     best = keep_best(best_q_table, best, np.full((2, 2), 2.0), np.nan)
     assert best == 0.6 and np.all(best_q_table == 1)
+    best = keep_best(best_q_table, best, np.full((2, 2), 3.0), 0.6)  # a tie keeps the earlier
+    assert best == 0.6 and np.all(best_q_table == 1)
 
 
 def test_keep_best_works_per_run_on_stacked_tables():
@@ -104,6 +106,12 @@ def test_keep_best_works_per_run_on_stacked_tables():
     )
     np.testing.assert_array_equal(scores, [0.5, 0.9, 0.5])
     np.testing.assert_array_equal(best_q_tables.sum(axis=(1, 2)), [0, 4, 0])
+
+
+def test_bootstrap_ci_of_two_seeds_spans_both():
+    # resampling [0, 1] gives the means 0, 0.5 and 1 with probabilities 1/4, 1/2, 1/4, so the
+    # 2.5% and 97.5% quantiles are 0 and 1
+    assert bootstrap_ci(np.array([0.0, 1.0])) == (0.0, 1.0)
 
 
 def test_bootstrap_ci_of_identical_seeds_is_that_value():

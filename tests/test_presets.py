@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from tabq.config import MAX_ENVS, CheckpointTest, Preset
+from tabq.envs import EnvConfig
 from tabq.planning import (
     exact_greedy_return,
     optimal_return,
@@ -73,6 +74,7 @@ def test_an_unknown_test_kind_is_refused():
         ({"name": None}, TypeError, "preset name must be a string, got NoneType"),
         ({"description": 3}, TypeError, "preset description must be a string, got int"),
         ({"description": "x" * 1_001}, ValueError, "at most 1000 characters, got 1,001"),
+        ({"name": "x" * 1_001}, ValueError, "preset name must be at most 1000 characters"),
         ({"learning": {"alpha": 0.1}}, TypeError, "learning must be a QLearningConfig, got dict"),
         (
             {"n_envs": 2, "engine": "scalar"},
@@ -86,6 +88,20 @@ def test_an_unknown_test_kind_is_refused():
 def test_a_preset_s_fields_are_checked_naming_what_came(change, error, message):
     with pytest.raises(error, match=message):
         dataclasses.replace(get_preset("frozenlake"), **change)
+
+
+def test_sizes_at_their_bounds_are_accepted():
+    preset = dataclasses.replace(
+        get_preset("frozenlake"), name="x" * 1_000, description="y" * 1_000
+    )
+    assert len(preset.name) == len(preset.description) == 1_000
+    lake = EnvConfig("FrozenLake-v1", {"desc": ["S" + "F" * 31, *["F" * 32] * 30, "F" * 31 + "G"]})
+    assert lake.make().observation_space.n == 1_024  # MAX_MAP_CELLS
+    # 100 x 100 x 100 bins x 10 torques: MAX_TABLE_ENTRIES, 10,000,000
+    torques = tuple(np.linspace(-2.0, 2.0, 10))
+    pendulum = EnvConfig("Pendulum-v1", bins=(100, 100, 100), actions=torques)
+    with pytest.raises(ValueError, match="would have 11,000,000 entries, more than 10,000,000"):
+        dataclasses.replace(pendulum, actions=(*torques, 0.0))
 
 
 def test_a_time_bucketed_preset_keeps_its_best_table_by_the_exact_test_on_both_engines():

@@ -118,6 +118,11 @@ def test_bad_bins_and_bounds_are_refused(kwargs, error, message):
         DiscretizeBox(gym.make("Pendulum-v1"), **kwargs)
 
 
+def test_bounds_that_meet_are_refused():
+    with pytest.raises(ValueError, match=r"low must be below high, got low=\[1.\], high=\[1.\]"):
+        BoxBins(low=[1.0], high=[1.0], bins=4)
+
+
 def test_bounds_of_two_shapes_are_refused():
     with pytest.raises(ValueError, match=r"low and high differ in shape: \(2,\), \(1,\)"):
         BoxBins(low=[0.0, 0.0], high=[1.0], bins=4)
@@ -151,6 +156,14 @@ def test_the_blogs_eleven_torques():
     kernel = 2 * np.exp(-0.5 * (np.array([0, 0.25, 0.5, 0.75, 1.0]) / 0.5) ** 2)
     expected = np.concatenate([-kernel, [0.0], kernel[::-1]])
     np.testing.assert_allclose(gaussian_kernel_torques(11, sigma=0.5), expected)
+
+
+def test_a_kernel_centred_off_zero():
+    # x = 0 and 1, mu = 0.25, sigma = 0.5: exponents -0.5 * (0.25 / 0.5)^2 = -1/8 and
+    # -0.5 * (0.75 / 0.5)^2 = -9/8
+    kernel = [2 * math.exp(-1 / 8), 2 * math.exp(-9 / 8)]
+    expected = [-kernel[0], -kernel[1], 0.0, kernel[1], kernel[0]]
+    np.testing.assert_allclose(gaussian_kernel_torques(5, sigma=0.5, mu=0.25), expected)
 
 
 @pytest.mark.parametrize("n_torques", [2, 3, 8, 9, 21])
@@ -265,6 +278,8 @@ def test_time_buckets_encode_the_elapsed_time():
     for step in range(1, 100):
         obs, *_ = env.step(0)  # LEFT: stays on tile 0
         assert obs == time_bucket(step, 100, 4) == min(3, step * 4 // 100)
+    obs, _, _, truncated, _ = env.step(0)  # step 100, where 100 * 4 // 100 = 4: the last bucket
+    assert truncated and obs == time_bucket(100, 100, 4) == 3
     obs, _ = env.reset()
     assert obs == 0 * 4 + 0  # a reset restarts the clock
 
