@@ -14,6 +14,7 @@ from tabq.plots import (
     plot_gaussian_kernel,
     plot_learning_curve,
     plot_pendulum_map,
+    plot_torque_set,
     rolling_mean,
 )
 from tabq.policy import ExponentialDecay
@@ -34,6 +35,12 @@ def test_learning_curve_against_steps_ends_each_window_at_its_last_episode():
     ax = plot_learning_curve(np.array([0.0, 1.0, 1.0, 0.0]), np.array([5, 3, 2, 10]), window=2)
     x, y = ax.lines[0].get_data()
     np.testing.assert_array_equal(x, [8, 10, 20])  # steps at which episodes 2, 3, 4 ended
+    np.testing.assert_allclose(y, [0.5, 1.0, 0.5])
+
+
+def test_learning_curve_against_episodes_ends_each_window_at_its_last_episode():
+    x, y = plot_learning_curve(np.array([0.0, 1.0, 1.0, 0.0]), window=2).lines[0].get_data()
+    np.testing.assert_array_equal(x, [2, 3, 4])
     np.testing.assert_allclose(y, [0.5, 1.0, 0.5])
 
 
@@ -81,7 +88,52 @@ def test_the_policy_plot_draws_every_tied_action_and_the_state_values():
     assert arrows[(0, 0)] == [(-1, 0), (1, 0)]
     assert sum(len(tile) for tile in arrows.values()) == 2 + 10 * 4  # all-zero rows: 4 ties
     assert {(1, 1), (3, 1), (3, 2), (0, 3), (3, 3)}.isdisjoint(arrows)  # holes, the goal
+    assert sorted(text.get_text() for text in ax.texts if not isinstance(text, Annotation)) == [
+        *"GHHHH",
+        "S",
+    ]
     np.testing.assert_array_equal(ax.images[0].get_array(), q_table.max(axis=1).reshape(4, 4))
+
+
+def test_cliff_paths_run_through_the_cell_centres_a_little_apart():
+    edge, safe = [36, 24, 25, 37], [36, 24, 12, 0, 1, 13, 25, 37]  # made up, start to goal
+    ax = plot_cliffwalking_paths({"edge": edge, "safe": safe})
+    paths = [line for line in ax.lines if line.get_label() in ("edge", "safe")]
+    for line, path, offset in zip(paths, (edge, safe), (-0.15, 0.15), strict=True):
+        x, y = line.get_data()
+        rows, cols = np.divmod(path, 12)
+        np.testing.assert_allclose(x, cols + offset)
+        np.testing.assert_allclose(y, rows + offset)
+    cells = np.asarray(ax.images[0].get_array())
+    assert cells[3, 1:11].tolist() == [1.0] * 10 and cells.sum() == 10  # the cliff alone
+    labels = {text.get_text(): text.get_position() for text in ax.texts}
+    assert labels["S"] == (0, 3) and labels["G"] == (11, 3)
+
+
+def test_a_single_path_runs_through_the_cell_centres():
+    x, y = plot_cliffwalking_paths({"edge": [36, 24, 25, 37]}).lines[0].get_data()
+    assert list(x) == [0, 0, 1, 1] and list(y) == [3, 2, 2, 3]
+
+
+def test_the_kernel_plot_draws_the_formula():
+    ax = plot_gaussian_kernel(sigmas=(0.5,), amplitude=2.0, mu=0.5, n_points=5)
+    x, y = ax.lines[0].get_data()
+    np.testing.assert_allclose(x, [-1.0, -0.5, 0.0, 0.5, 1.0])
+    # 2 exp(-0.5 ((x - 0.5) / 0.5)^2): exponents -4.5, -2, -0.5, 0, -0.5
+    np.testing.assert_allclose(y, 2 * np.exp([-4.5, -2.0, -0.5, 0.0, -0.5]))
+
+
+def test_a_torque_set_is_drawn_as_points_on_its_row():
+    x, y = plot_torque_set([-2.0, 0.0, 2.0], y=1.5).lines[0].get_data()
+    assert list(x) == [-2.0, 0.0, 2.0] and list(y) == [1.5, 1.5, 1.5]
+
+
+def test_the_pendulum_map_puts_angle_across_and_velocity_up():
+    values = np.arange(6.0)  # 3 angle bins x 2 velocity bins, the angle varying slowest
+    image = plot_pendulum_map(values, (3, 2)).images[0]
+    # row: velocity bin (origin at the bottom), column: angle bin
+    np.testing.assert_array_equal(image.get_array(), [[0.0, 2.0, 4.0], [1.0, 3.0, 5.0]])
+    assert image.origin == "lower" and image.get_extent() == [-np.pi, np.pi, -8.0, 8.0]
 
 
 @pytest.mark.parametrize(
