@@ -2,8 +2,10 @@ import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from gymnasium.wrappers import RecordEpisodeStatistics
 from PIL import Image
 
+from tabq.evaluation import greedy_returns
 from tabq.planning import tabular_model, value_iteration
 from tabq.presets import get_preset
 from tabq.recording import record_frames, record_gif, write_gif
@@ -30,6 +32,20 @@ def test_recording_is_reproducible_from_the_seed():
     other = record_frames(env, q_table, n_episodes=3, seed=12)
     assert np.array_equal(np.stack(first), np.stack(again))
     assert len(other) != len(first) or not np.array_equal(np.stack(first), np.stack(other))
+
+
+def test_the_recorded_episodes_are_the_ones_greedy_returns_plays():
+    """The same seed, the same episodes: the GIF shows what `evaluate` scored."""
+    scored, recorded = (
+        RecordEpisodeStatistics(gym.make("FrozenLake-v1", render_mode="rgb_array"))
+        for _ in range(2)
+    )
+    q_table = value_iteration(tabular_model(scored), 0.99)
+    greedy_returns(scored, q_table, n_episodes=5, seed=11)
+    frames = record_frames(recorded, q_table, n_episodes=5, seed=11)
+    lengths = list(scored.length_queue)
+    assert list(recorded.length_queue) == lengths and len(set(lengths)) > 1  # (slippery)
+    assert len(frames) == sum(lengths) + 5  # each episode's steps and its first frame
 
 
 def test_recording_needs_rgb_array_rendering():
