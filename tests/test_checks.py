@@ -50,6 +50,14 @@ def test_reals_of_any_kind_are_reals(value):
     assert check_real("x", value, 0.0, 1.0) == float(value)
 
 
+def test_closed_bounds_hold_their_ends_and_open_ones_refuse_them():
+    assert check_real("x", 0.0, 0.0, 1.0) == 0.0 and check_real("x", 1.0, 0.0, 1.0) == 1.0
+    with pytest.raises(ValueError, match=r"x must be a finite number in \(0.0, 1.0\], got 0.0"):
+        check_real("x", 0.0, 0.0, 1.0, low_open=True)
+    with pytest.raises(ValueError, match=r"x must be a finite number in \[0.0, 1.0\), got 1.0"):
+        check_real("x", 1.0, 0.0, 1.0, high_open=True)
+
+
 @pytest.mark.parametrize("check", [check_int, check_real])
 @pytest.mark.parametrize("value", [True, np.bool_(False)])
 def test_bools_are_not_numbers(check, value):

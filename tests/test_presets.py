@@ -7,6 +7,8 @@ import pytest
 
 from tabq.config import MAX_ENVS, CheckpointTest, Preset
 from tabq.envs import EnvConfig
+from tabq.evaluation import TEST_SEED, BlogTest
+from tabq.learner import q_learning
 from tabq.planning import (
     exact_greedy_return,
     optimal_return,
@@ -88,6 +90,29 @@ def test_an_unknown_test_kind_is_refused():
 def test_a_preset_s_fields_are_checked_naming_what_came(change, error, message):
     with pytest.raises(error, match=message):
         dataclasses.replace(get_preset("frozenlake"), **change)
+
+
+@pytest.mark.parametrize("engine", ["scalar", "compiled"])
+def test_a_presets_blog_test_runs_on_an_env_seeded_test_seed_plus_the_seed(engine):
+    """The reference: the scalar loop with BlogTest built by hand, not by the preset."""
+    preset = with_learning(
+        dataclasses.replace(
+            get_preset("frozenlake"), test=CheckpointTest("blog", 200), engine=engine
+        ),
+        n_steps=20_000,
+    )
+    seed = 3
+    reference = q_learning(
+        preset.env.make(),
+        preset.learning,
+        seed=seed,
+        callback=BlogTest(preset.env.make(), n_steps=200, seed=TEST_SEED + seed),
+        progress=False,
+    )
+    result = train_preset(preset, seed=seed, progress=False)
+    np.testing.assert_array_equal(result.test_scores, reference.test_scores)
+    assert len(set(result.test_scores)) > 1  # (the test moved: a real comparison)
+    np.testing.assert_array_equal(result.best_q_table, reference.best_q_table)
 
 
 def test_sizes_at_their_bounds_are_accepted():
