@@ -1,3 +1,4 @@
+import dataclasses
 import hashlib
 import io
 import json
@@ -198,6 +199,19 @@ def npy(array, version=None) -> bytes:
     buffer = io.BytesIO()
     np.lib.format.write_array(buffer, array, version=version)
     return buffer.getvalue()
+
+
+def test_a_run_file_of_the_largest_table_loads(tmp_path):
+    # 100 x 100 x 100 bins x 10 torques: MAX_TABLE_ENTRIES, an 80 MB file
+    preset = dataclasses.replace(
+        get_preset("pendulum"),
+        env=EnvConfig("Pendulum-v1", bins=(100, 100, 100), actions=tuple(np.linspace(-2, 2, 10))),
+    )
+    q_table = np.zeros((100**3, 10))
+    q_table[-1, -1] = 1.0
+    path = save_run(tmp_path / "run.npz", q_table, preset, seed=0)
+    assert path.stat().st_size <= MAX_FILE_BYTES
+    assert load_run(path).q_table[-1, -1] == 1.0
 
 
 def test_a_file_larger_than_any_run_file_is_refused_unread(tmp_path):
