@@ -165,7 +165,8 @@ def _box_bins(space: gym.Space, bins, low=None, high=None, extra_top_bin=False) 
             override = np.array(given, dtype=object).ravel()
             if override.size != bound.size:
                 raise ValueError(
-                    f"{name} needs {bound.size} entries (None keeps the space's), got {given!r}"
+                    f"{name} needs {bound.size} entries (None keeps the space's), "
+                    f"got {override.size}"
                 )
             for d, value in enumerate(override):
                 if value is not None:

@@ -93,7 +93,7 @@ def test_bounds_can_be_overridden_per_dimension():
         (
             {"bins": 10, "low": [None, -1.0]},
             ValueError,
-            r"low needs 3 entries \(None keeps the space's\), got \[None, -1.0\]",
+            r"low needs 3 entries \(None keeps the space's\), got 2$",
         ),
         (
             {"bins": 2**21},  # (2^21)^3 = 2^63 states: int64 strides and counts would wrap
