@@ -95,7 +95,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the update rule (default: the preset's)",
     )
     train.add_argument(
-        "--out", type=Path, default=None, help="run file to write (default: runs/PRESET-seedN.npz)"
+        "--out", type=str, default=None, help="run file to write (default: runs/PRESET-seedN.npz)"
     )
     train.add_argument(
         "--episodes",
@@ -105,7 +105,7 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     evaluate = commands.add_parser("evaluate", help="greedy return of a run on fresh seeds")
-    evaluate.add_argument("run", type=Path, help="a run file (.npz)")
+    evaluate.add_argument("run", type=str, help="a run file (.npz)")
     evaluate.add_argument(
         "--episodes", type=_episodes, default=1_000, help="episodes (default 1000)"
     )
@@ -117,8 +117,8 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     record = commands.add_parser("record", help="write a GIF of greedy episodes")
-    record.add_argument("run", type=Path, help="a run file (.npz)")
-    record.add_argument("--gif", type=Path, required=True, help="GIF file to write")
+    record.add_argument("run", type=str, help="a run file (.npz)")
+    record.add_argument("--gif", type=str, required=True, help="GIF file to write")
     record.add_argument("--episodes", type=_gif_episodes, default=3, help="episodes (default 3)")
     record.add_argument(
         "--seed",
@@ -187,9 +187,10 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _record(args: argparse.Namespace) -> None:
-    if args.gif.exists() and args.run.exists() and args.gif.samefile(args.run):
+    gif = check_writable(args.gif)
+    run_file = Path(args.run)
+    if gif.exists() and run_file.exists() and gif.samefile(run_file):
         raise ValueError(f"refusing to write the GIF over its own run file {args.run}")
-    check_writable(args.gif)
     # rgb_array frames need no display: SDL's dummy driver, unless the user chose one
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     run = load_run(args.run)

@@ -14,19 +14,35 @@ import stat
 import tempfile
 from pathlib import Path
 
-__all__ = ["check_writable", "write_atomically"]
+__all__ = ["check_file_name", "check_writable", "write_atomically"]
+
+
+def check_file_name(path: str | Path, refusal: str) -> Path:
+    """``path`` as a :class:`~pathlib.Path`, if it ends in a file name.
+
+    ``Path`` reads ``"runs/"`` as ``runs`` and ``""`` as ``.``, so a path that names a folder
+    would otherwise be taken for a file of that name.
+
+    Raises:
+        ValueError: ``refusal`` (such as ``"refusing to write 'runs/'"``) and why, if the path
+            is empty or ends in ``/``, ``.`` or ``..``.
+    """
+    if os.path.basename(os.fspath(path)) in ("", ".", ".."):
+        raise ValueError(f"{refusal}: expected a path that ends in a file name")
+    return Path(path)
 
 
 def check_writable(path: str | Path) -> Path:
     """Check, before any work, that :func:`write_atomically` can write ``path``.
 
     Raises:
-        ValueError: if ``path`` is a directory, a symlink or another non-regular file, or a
-            folder on its way is a file.
+        ValueError: if ``path`` does not end in a file name (see :func:`check_file_name`), is
+            a directory, a symlink or another non-regular file, or a folder on its way is a
+            file.
         PermissionError: if no file can be created in its folder (or the first existing one
             above), as found by creating and removing one.
     """
-    path = Path(path)
+    path = check_file_name(path, f"refusing to write {os.fspath(path)!r}")
     if path.is_symlink():
         raise ValueError(f"refusing to write {path}: it is a symlink")
     if path.exists() and not path.is_file():

@@ -23,6 +23,7 @@ import io
 import json
 import lzma
 import math
+import os
 import zipfile
 import zlib
 from collections import Counter
@@ -35,7 +36,7 @@ import numpy as np
 from tabq.checks import check_discrete_env, check_int, check_q_table, check_real
 from tabq.config import Preset
 from tabq.envs import MAX_TABLE_ENTRIES, EnvConfig
-from tabq.files import write_atomically
+from tabq.files import check_file_name, write_atomically
 
 __all__ = ["Run", "load_run", "save_run"]
 
@@ -200,7 +201,7 @@ def load_run(path: str | Path) -> Run:
         ValueError, TypeError: if it is not a run file of this format, or anything in it is
             out of place, naming what.
     """
-    path = Path(path)
+    path = check_file_name(path, f"{os.fspath(path)!r} is not a run file")
     if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
     if not path.is_file():

@@ -207,10 +207,11 @@ def test_a_run_file_naming_a_module_runs_no_code(tmp_path):
     assert not (tmp_path / "pwned").exists()
 
 
-@pytest.mark.parametrize("target", ["directory", "fifo", "under_a_file"])
+@pytest.mark.parametrize("target", ["directory", "folder_to_be", "fifo", "under_a_file"])
 def test_a_bad_out_path_is_refused_before_training(tmp_path, capsys, target):
     out = {
         "directory": tmp_path,
+        "folder_to_be": f"{tmp_path / 'new'}/",
         "fifo": tmp_path / "pipe",
         "under_a_file": tmp_path / "file" / "run.npz",
     }[target]
@@ -222,6 +223,7 @@ def test_a_bad_out_path_is_refused_before_training(tmp_path, capsys, target):
     assert status == 2 and len(lines) == 1 and lines[0].startswith("error:")
     assert "Q-learning" not in lines[0]  # no training began
     assert target != "fifo" or stat.S_ISFIFO(os.stat(out).st_mode)
+    assert target != "folder_to_be" or not (tmp_path / "new").exists()
 
 
 def test_record_refuses_to_overwrite_its_own_run(tmp_path, capsys):

@@ -1,4 +1,5 @@
 import os
+import re
 import stat
 
 import pytest
@@ -66,6 +67,18 @@ def test_a_path_made_a_symlink_during_the_write_is_refused_and_left(tmp_path, mo
 def test_a_directory_is_refused(tmp_path):
     with pytest.raises(ValueError, match="it is a directory"):
         write_atomically(tmp_path, b"data")
+
+
+@pytest.mark.parametrize("ending", ["/", "/.", "/..", ""])
+def test_a_path_that_names_a_folder_is_refused(tmp_path, ending):
+    # Path would read "runs/" as a file named runs, and "" as "."
+    (tmp_path / "runs").write_bytes(b"old")
+    path = f"{tmp_path / 'runs'}{ending}" if ending else ""
+    refusal = f"refusing to write {path!r}: expected a path that ends in a file name"
+    with pytest.raises(ValueError, match=f"^{re.escape(refusal)}$"):
+        write_atomically(path, b"new")
+    assert (tmp_path / "runs").read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
 
 
 def test_a_character_device_is_refused_before_writing():

@@ -123,6 +123,12 @@ def test_a_missing_run_file_is_refused(tmp_path):
         load_run(tmp_path / "nothing.npz")
 
 
+def test_a_path_that_names_a_folder_is_not_a_run_file(tmp_path, preset):
+    path = save_run(tmp_path / "run.npz", np.zeros((16, 4)), preset, 0)
+    with pytest.raises(ValueError, match="'.*run.npz/' is not a run file: expected a path th"):
+        load_run(f"{path}/")
+
+
 def test_a_file_that_is_not_an_npz_is_refused(tmp_path):
     path = tmp_path / "notes.npz"
     path.write_text("not a zip")
