@@ -46,12 +46,12 @@ import hashlib
 from collections import namedtuple
 from pathlib import Path
 
-import numba
 import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
 from tabq import pcg64
+from tabq.compiling import cached_njit
 from tabq.pcg64 import as_generator, next_uniform, skip, skip_map, store_generator
 
 __all__ = [
@@ -126,7 +126,7 @@ _MAX_SPEED = 8.0
 # Those a step does not run every time are calls (they compile once instead of at every site).
 
 
-@numba.njit(cache=True, _nrt=False)
+@cached_njit(_nrt=False)
 def _max(q_row):
     """max_a Q(s, a), as a loop (no temporary array)."""
     best = q_row[0]
@@ -135,7 +135,7 @@ def _max(q_row):
     return best
 
 
-@numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
+@cached_njit(_nrt=False)  # a call: one rule reads it
 def _expected_value(q_row, epsilon):
     """Expected SARSA's value of s', ``(1 - eps) max_a Q(s', a) + eps mean_a Q(s', a)``, the
     mean summed left to right (as :func:`tabq.learner.expected_sarsa_value`)."""
@@ -145,7 +145,7 @@ def _expected_value(q_row, epsilon):
     return (1.0 - epsilon) * _max(q_row) + epsilon * (total / q_row.size)
 
 
-@numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
+@cached_njit(_nrt=False)  # a call: one rule reads it
 def _double_q_value(q_update_row, q_evaluate_row, rng, random_ties, skip_keys):
     """(Double Q-learning's value of s', ``Q_B(s', argmax_a Q_A(s', a))``, its tie keys the
     next ``n_actions`` uniforms of ``rng``; ``rng`` stepped past them)."""
@@ -153,7 +153,7 @@ def _double_q_value(q_update_row, q_evaluate_row, rng, random_ties, skip_keys):
     return q_evaluate_row[action], rng
 
 
-@numba.njit(cache=True, _nrt=False)
+@cached_njit(_nrt=False)
 def _tied_argmax(q_row, random_ties):
     """(the first maximizer of ``q_row``, np.argmax's choice; whether random ties have a tie
     to break)."""
@@ -167,7 +167,7 @@ def _tied_argmax(q_row, random_ties):
     return best, tied and random_ties
 
 
-@numba.njit(cache=True, _nrt=False)  # a call: it runs only on ties
+@cached_njit(_nrt=False)  # a call: it runs only on ties
 def _drawn_ties(q_row, rng):
     """(argmax of ``q_row``, among ties the action with the largest of the next ``n_actions``
     uniforms of ``rng``, its tie keys (np.lexsort's choice, as :func:`tabq.greedy_action`);
@@ -181,7 +181,7 @@ def _drawn_ties(q_row, rng):
     return best, rng
 
 
-@numba.njit(cache=True, _nrt=False)
+@cached_njit(_nrt=False)
 def _greedy_drawing(q_row, rng, random_ties, skip_keys):
     """(:func:`_drawn_ties`'s action, ``rng`` stepped past its ``n_actions`` uniforms): they
     are drawn only if there is a tie to break, else skipped by ``skip_keys`` (their
@@ -192,7 +192,7 @@ def _greedy_drawing(q_row, rng, random_ties, skip_keys):
     return _drawn_ties(q_row, rng)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _epsilon_greedy(q_row, rng, explore, random_ties, skips):
     """(ε-greedy's action on ``n_actions + 2`` uniforms of ``rng``, as :func:`tabq.q_learning`
     reads its own; ``rng`` stepped past them): the caller drew the first and decided
@@ -210,7 +210,7 @@ def _epsilon_greedy(q_row, rng, explore, random_ties, skips):
     return _drawn_ties(q_row, rng)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _categorical(cumulative, n_outcomes, u):
     """gymnasium's ``categorical_sample``: the first outcome whose cumulative probability
     exceeds ``u`` (0 if none does)."""
@@ -240,7 +240,7 @@ def _fused_multiply_add(typing_context, x, y, z):
     return signature, codegen
 
 
-@numba.njit(cache=True, _nrt=False)
+@cached_njit(_nrt=False)
 def _square(x, two):
     """``x ** 2`` as numpy computes it for a float64 scalar: libm's ``pow(x, 2)``, which is not
     always ``x * x``. glibc's pow is within 0.54 ulp of the exact square: before its final
@@ -257,7 +257,7 @@ def _square(x, two):
     return x**two
 
 
-@numba.njit(cache=True, _nrt=False)
+@cached_njit(_nrt=False)
 def _normalize(theta):
     """Pendulum's ``angle_normalize``, ``((theta + pi) % (2 pi)) - pi`` with numpy's float
     ``%`` (fmod, then plus 2 pi for a negative remainder). For ``theta + pi`` in (-2 pi, 4 pi)
@@ -276,7 +276,7 @@ def _normalize(theta):
     return remainder - np.pi
 
 
-@numba.njit(cache=True, _nrt=False)  # a call on scalars, which LLVM inlines: compiled once
+@cached_njit(_nrt=False)  # a call on scalars, which LLVM inlines: compiled once
 def _bin_of(x, low, high, scale, last):
     """Bin of ``x`` in ``[low, high]`` cut in ``last + 1`` bins (``scale = bins / (high -
     low)``, as ``tabq.wrappers.bin_indices``): clip to the box, then ``floor((x - low) *
@@ -285,7 +285,7 @@ def _bin_of(x, low, high, scale, last):
     return np.int64(min(position, last))
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _bin(model, d, x):
     """Bin of ``x`` along dimension ``d`` of the model's box (a first call of the Pendulum
     loop: 0.4 s less than with the arithmetic inlined at its seven sites, the step's time the
@@ -294,7 +294,7 @@ def _bin(model, d, x):
     return _bin_of(x, d_low, d_high, d_scale, model.bins_last[d])
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _angle_bin(model, state_real):
     """Bin of the angle feature ``float32(atan2f(float32 sin, float32 cos))`` of the state's
     theta. That feature lies within ``_ANGLE_SLACK`` of ``normalize(theta)``, and the bin
@@ -309,7 +309,7 @@ def _angle_bin(model, state_real):
     return _bin(model, 0, np.float64(np.float32(np.arctan2(sin, cos))))
 
 
-@numba.njit(cache=True, _nrt=False)  # a call, which LLVM inlines: compiled once
+@cached_njit(_nrt=False)  # a call, which LLVM inlines: compiled once
 def _angle_velocity_bins(model, state_real):
     """The flat bin index of the observation's (angle, velocity) features."""
     velocity = np.float64(np.float32(state_real[1]))
@@ -319,7 +319,7 @@ def _angle_velocity_bins(model, state_real):
     )
 
 
-@numba.njit(cache=True, _nrt=False)  # a call
+@cached_njit(_nrt=False)  # a call
 def _cos_sin_velocity_bins(model, state_real):
     """The flat bin index of the observation itself, (cos theta, sin theta, velocity)."""
     cos, sin = np.float32(np.cos(state_real[0])), np.float32(state_real[2])
@@ -331,7 +331,7 @@ def _cos_sin_velocity_bins(model, state_real):
     )
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _pendulum_obs(model, state_real, angle_features):
     """Pendulum's float32 observation of ``state_real`` (see ``PENDULUM_STATE_SIZE``), through
     the wrappers, as a flat bin index; it first stores the sine and normalized angle of the
@@ -346,7 +346,7 @@ def _pendulum_obs(model, state_real, angle_features):
     return _cos_sin_velocity_bins(model, state_real)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _with_time(model, obs, elapsed):
     if model.time_buckets == 0:
         return obs
@@ -376,7 +376,7 @@ def env_kind(model) -> str:
 # more).
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _table_reset(model, rng):
     """A toy-text env's first state of an episode, on one uniform of ``rng``: (the state, which
     is its raw observation; ``rng`` stepped)."""
@@ -384,7 +384,7 @@ def _table_reset(model, rng):
     return _categorical(model.initial_cumulative, model.initial_cumulative.size, u), rng
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _pendulum_reset(model, rng, state_real, angle_features):
     """Pendulum-v1's reset on two uniforms of ``rng``, theta in [-pi, pi) and theta_dot in
     [-1, 1), into ``state_real``: (its raw observation, ``rng`` stepped)."""
@@ -395,7 +395,7 @@ def _pendulum_reset(model, rng, state_real, angle_features):
     return _pendulum_obs(model, state_real, angle_features), rng
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _table_step(model, rng, state, action):
     """One step of a toy-text env from ``state``: (next state, reward, terminated, ``rng``
     stepped), outcome k of ``P[s][a]`` sampled with one uniform (see :func:`_categorical`)."""
@@ -405,7 +405,7 @@ def _table_step(model, rng, state, action):
     return model.next_states[outcome], model.rewards[outcome], model.terminated[outcome], rng
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _pendulum_step(model, state_real, action, angle_features):
     """One step of Pendulum-v1 in place, gymnasium's ``PendulumEnv.step``::
 
@@ -428,7 +428,7 @@ def _pendulum_step(model, state_real, action, angle_features):
     return _pendulum_obs(model, state_real, angle_features), -costs, False
 
 
-@numba.njit(cache=True, _nrt=False)
+@cached_njit(_nrt=False)
 def _scheduled(step, schedule):
     """A schedule of :mod:`tabq.policy` (epsilon's, or alpha's) at ``step``, ``schedule =
     (kind, start, parameter, floor, floor_step)``: kind 0 ExponentialDecay (parameter:
@@ -446,7 +446,7 @@ _BRACKET_STEPS = 1024
 """The steps over which :func:`_epsilon_bracket` bounds epsilon."""
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _epsilon_bracket(step, schedule):
     """Bounds on epsilon over steps ``step .. step + _BRACKET_STEPS``: a schedule never rises,
     so its values at the two ends, each widened by a relative 1e-12 against rounding."""
@@ -454,7 +454,7 @@ def _epsilon_bracket(step, schedule):
     return low, _scheduled(step, schedule) * (1.0 + 1e-12)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _below_epsilon(u, step, schedule, bracket):
     """``u < epsilon(step)``, decided by the bracket when ``u`` falls outside it (an
     exponential schedule's ``factor ** step`` costs more than the rest of a step), else by
@@ -467,7 +467,7 @@ def _below_epsilon(u, step, schedule, bracket):
     return u < _scheduled(step, schedule)
 
 
-@numba.njit(cache=True, _nrt=False)  # a call: one rule reads it
+@cached_njit(_nrt=False)  # a call: one rule reads it
 def _sarsa_action(q_row, rng, step, schedule, bracket, random_ties, skips):
     """(SARSA's next action, ``rng`` stepped): the epsilon-greedy choice of step ``step`` in
     s', drawn now, as :func:`tabq.q_learning` draws it, for the target to read its value."""
@@ -492,7 +492,7 @@ EnvStates = namedtuple(
 """The envs of the training runs, each the state of one gymnasium env between two steps."""
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _env_variables(envs, run, env):
     """Env ``env`` of run ``run``: (obs, raw obs, real state row, elapsed, return, next action,
     generator)."""
@@ -507,7 +507,7 @@ def _env_variables(envs, run, env):
     )
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def _store_env(envs, run, env, obs, raw_obs, elapsed, episode_return, next_action, rng):
     """Write env ``env`` of run ``run``'s variables back (its real state is written in place)."""
     envs.obs[run, env], envs.raw_obs[run, env], envs.elapsed[run, env] = obs, raw_obs, elapsed
@@ -532,7 +532,7 @@ def _train_steps_for(rule, kind):
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
     linked_source = _LINKED_SOURCE  # in the closure: numba's cache key holds it
 
-    @numba.njit(cache=True, nogil=True, _nrt=False)
+    @cached_njit(nogil=True, _nrt=False)
     def train_steps(
         model,
         first_run,
@@ -690,7 +690,7 @@ def _greedy_episodes_for(kind):
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
     linked_source = _LINKED_SOURCE  # in the closure: numba's cache key holds it
 
-    @numba.njit(cache=True, nogil=True, _nrt=False)
+    @cached_njit(nogil=True, _nrt=False)
     def greedy_episodes(model, q_tables, env_rngs, tie_rngs, skip_factors, returns, first_pair,
                         last_pair, state_real):  # fmt: skip
         """Greedy episodes of (table, episode) pairs ``first_pair .. last_pair - 1`` (pair
@@ -736,7 +736,7 @@ def _blog_test_steps_for(kind):
     pendulum, angle_features = kind != "table", kind == "pendulum, angle features"
     linked_source = _LINKED_SOURCE  # in the closure: numba's cache key holds it
 
-    @numba.njit(cache=True, nogil=True, _nrt=False)
+    @cached_njit(nogil=True, _nrt=False)
     def blog_test_steps(model, q_tables, env_rngs, tie_rngs, skip_factors, state_real, n_steps,
                         finished_returns, n_finished, first_run, last_run):  # fmt: skip
         """The blog's test of tables ``first_run .. last_run - 1``, each ``r`` on its own test

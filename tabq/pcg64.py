@@ -42,11 +42,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
+
+from tabq.compiling import cached_njit
 
 __all__ = [
     "as_generator",
@@ -114,20 +115,20 @@ def _affine_128(typing_context, x_high, x_low, a_high, a_low, b_high, b_low):
     return signature, codegen
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def as_generator(row) -> tuple:
     """A generator state row (4 uint64) as compiled code steps it: the tuple (state high, state
     low, increment high, increment low), a value the compiler keeps in registers."""
     return row[0], row[1], row[2], row[3]
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def store_generator(row, generator) -> None:
     """Write a stepped generator back into its state row (the increment never changes)."""
     row[0], row[1] = generator[0], generator[1]
 
 
-@numba.njit(cache=True, _nrt=False)  # a call, which LLVM inlines: compiled once
+@cached_njit(_nrt=False)  # a call, which LLVM inlines: compiled once
 def next_uniform(generator) -> tuple:
     """(the next uniform of ``generator``, the generator stepped past it)."""
     high, low = _affine_128(
@@ -154,7 +155,7 @@ def skip_factors(delta: int) -> np.ndarray:
     return np.array(words, dtype=np.uint64)
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def skip_map(generator, factors) -> tuple:
     """The affine map ``x -> A x + B`` (mod 2^128) that skips ``delta`` uniforms of
     ``generator``, from ``factors = skip_factors(delta)``: ``A = M^delta``, ``B = increment (1
@@ -165,7 +166,7 @@ def skip_map(generator, factors) -> tuple:
     return factors[0], factors[1], b_high, b_low
 
 
-@numba.njit(cache=True, inline="always")
+@cached_njit(inline="always")
 def skip(generator, map_) -> tuple:
     """``generator`` stepped by a :func:`skip_map` of it."""
     high, low = _affine_128(generator[0], generator[1], map_[0], map_[1], map_[2], map_[3])

@@ -11,10 +11,10 @@ import math
 from collections.abc import Sequence
 
 import gymnasium as gym
-import numba
 import numpy as np
 
 from tabq.checks import check_bool, check_env, check_int, check_real, check_real_array
+from tabq.compiling import cached_njit
 
 __all__ = [
     "AngleFeatures",
@@ -216,7 +216,7 @@ class DiscretizeBox(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return int(bin_indices(observation, self.box_bins))
 
 
-@numba.njit(cache=True)
+@cached_njit()
 def _atan2f(y, x):
     """The C library's float32 ``atan2(y, x)``, element by element, on every CPU.
 
