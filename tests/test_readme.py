@@ -14,3 +14,13 @@ def test_the_own_env_example_runs_and_balances_every_fresh_episode(capsys):
     returns = namespace["returns"]
     assert len(returns) == 100 and returns.min() == 500.0
     assert capsys.readouterr().out.strip().endswith("500.0")
+
+
+def test_the_install_command_installs_each_dependency_of_the_package_with_its_bound():
+    root = README.parent
+    pyproject = (root / "pyproject.toml").read_text()
+    listed = re.search(r"^dependencies = \[(.*?)^\]", pyproject, re.DOTALL | re.MULTILINE)[1]
+    dependencies = re.findall(r'"([^"]+)"', listed)
+    requirements = (root / "requirements.txt").read_text().splitlines()
+    assert len(dependencies) == 6
+    assert [d for d in dependencies if d not in requirements] == []
