@@ -20,14 +20,14 @@ def cached_njit(**options):
     """``numba.njit(cache=True, **options)``, or ``numba.njit(**options)`` with a warning where
     numba finds no folder it can write its cache to."""
 
-    def compile_lazily(function):
+    def decorate(function):
         try:
             return numba.njit(cache=True, **options)(function)
         except RuntimeError:  # "cannot cache function ...: no locator available for file ..."
             _warn_of_no_cache()
             return numba.njit(**options)(function)
 
-    return compile_lazily
+    return decorate
 
 
 @functools.cache  # once a process, not once a function
