@@ -136,9 +136,14 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
     Raises:
         TypeError: if ``env_config`` is not an :class:`EnvConfig`.
         ValueError: for a Taxi with a fickle passenger (its extra random draws are not
-            compiled).
+            compiled), or if numba's JIT is off (``NUMBA_DISABLE_JIT``).
     """
     _check_env_config(env_config)
+    if numba.config.DISABLE_JIT:  # the loop's 128-bit generator exists only compiled
+        raise ValueError(
+            "the compiled engine needs numba's JIT, and NUMBA_DISABLE_JIT is set: unset it, "
+            "or train with tabq.q_learning on gymnasium's env"
+        )
     env = env_config.make()
     n_states, n_actions = check_discrete_env(env)
     common = {

@@ -249,6 +249,19 @@ def test_a_fickle_taxi_the_compiled_engine_cannot_step_evaluates_on_gymnasiums_e
     assert f"(seeds 11 to 14): mean {returns.mean():.4f}," in capsys.readouterr().out
 
 
+def test_training_with_numbas_jit_off_is_one_line(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "tabq", "train", "frozenlake", "--out", str(tmp_path / "r.npz")],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+        timeout=300,
+    )
+    assert result.returncode == 2
+    assert_one_line_error(result, "NUMBA_DISABLE_JIT is set: unset it, or train with tabq.q_")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_time_bucketed_run_evaluates_exactly(tmp_path, capsys):
     status = main(["evaluate", str(a_run(tmp_path, time_buckets=4)), "--episodes", "10"])
     assert status == 0

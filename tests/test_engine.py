@@ -612,6 +612,12 @@ def test_taxis_fickle_passenger_is_refused():
                    seeds=[0], progress=False)  # fmt: skip
 
 
+def test_the_engine_with_numbas_jit_off_is_refused(monkeypatch):
+    monkeypatch.setattr(numba.config, "DISABLE_JIT", True)
+    with pytest.raises(ValueError, match="needs numba.s JIT, and NUMBA_DISABLE_JIT is set"):
+        held_out_returns(ENVS["FrozenLake 4x4"], np.zeros((16, 4)), n_episodes=1)
+
+
 def test_no_seeds_are_refused():
     with pytest.raises(ValueError, match="at least one seed, got none"):
         train_runs(ENVS["FrozenLake 4x4"], QLearningConfig(), seeds=[], progress=False)
