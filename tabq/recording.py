@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import gymnasium as gym
@@ -70,12 +71,23 @@ def record_frames(
     return frames
 
 
+def _check_gif_path(path: str | Path) -> None:
+    """A GIF goes to a ``.gif`` file: under another name (``out.png``) it would pass for what
+    it is not."""
+    if not isinstance(path, str | os.PathLike):
+        raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
+    if Path(path).suffix.lower() != ".gif":
+        raise ValueError(f"a GIF's path must end in .gif, got {os.fspath(path)!r}")
+
+
 def write_gif(frames: list[np.ndarray], path: str | Path, frame_duration_ms: float = 100) -> Path:
-    """Write frames as a GIF that loops forever, atomically (see :mod:`tabq.files`).
+    """Write frames as a GIF that loops forever, atomically (see :mod:`tabq.files`), to
+    ``path``, which ends in ``.gif``.
 
     imageio's GIF writer takes the frame ``duration`` in milliseconds (it no longer takes
     ``fps``) and ``loop=0`` for endless looping.
     """
+    _check_gif_path(path)
     if not frames:
         raise ValueError("no frames to write")
     check_real("frame_duration_ms", frame_duration_ms, 0.0, 60_000.0, low_open=True)
@@ -94,7 +106,7 @@ def record_gif(
     frame_duration_ms: float = 100,
     downsample: int = 1,
 ) -> int:
-    """Record greedy episodes of ``q_table`` on ``env`` to a GIF at ``path``.
+    """Record greedy episodes of ``q_table`` on ``env`` to a GIF at ``path`` (a ``.gif``).
 
     >>> env = gym.make("FrozenLake-v1", is_slippery=False, render_mode="rgb_array")
     >>> import tempfile, os
@@ -106,6 +118,7 @@ def record_gif(
         (an agent pushing against a wall) into one that is shown longer, so the file may
         hold fewer.
     """
+    _check_gif_path(path)  # before any step
     frames = record_frames(env, q_table, n_episodes, seed, downsample)
     write_gif(frames, path, frame_duration_ms)
     return len(frames)

@@ -226,6 +226,15 @@ def test_a_bad_out_path_is_refused_before_training(tmp_path, capsys, target):
     assert target != "folder_to_be" or not (tmp_path / "new").exists()
 
 
+def test_record_refuses_a_gif_under_another_name_in_one_line(tmp_path, capsys):
+    status, lines = run_main(capsys, "record", a_run(tmp_path), "--gif", tmp_path / "out.png")
+    assert (status, lines) == (
+        2,
+        [f"error: a GIF's path must end in .gif, got '{tmp_path}/out.png'"],
+    )
+    assert not (tmp_path / "out.png").exists()
+
+
 def test_record_refuses_to_overwrite_its_own_run(tmp_path, capsys):
     path = a_run(tmp_path)
     before = path.read_bytes()

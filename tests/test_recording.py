@@ -1,3 +1,5 @@
+import re
+
 import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
@@ -61,6 +63,23 @@ def test_write_gif_leaves_no_temporary_file(tmp_path):
 def test_write_gif_refuses_no_frames(tmp_path):
     with pytest.raises(ValueError, match="no frames"):
         write_gif([], tmp_path / "a.gif")
+
+
+@pytest.mark.parametrize("name", ["lake.png", "lake", "lake.gif.npz"])
+def test_a_gif_under_another_name_is_refused_before_any_step(tmp_path, name):
+    env = gym.make("FrozenLake-v1", render_mode="rgb_array")
+    env.reset(seed=0)
+    before = env.unwrapped.np_random.bit_generator.state
+    refusal = f"a GIF's path must end in .gif, got '{tmp_path / name}'"
+    with pytest.raises(ValueError, match=re.escape(refusal)):
+        record_gif(env, np.zeros((16, 4)), tmp_path / name, n_episodes=1)
+    with pytest.raises(ValueError, match=re.escape(refusal)):
+        write_gif([np.zeros((8, 8, 3), np.uint8)], tmp_path / name)
+    assert env.unwrapped.np_random.bit_generator.state == before  # no reset, no step
+    assert list(tmp_path.iterdir()) == []
+    assert record_gif(env, np.zeros((16, 4)), tmp_path / "LAKE.GIF", n_episodes=1) > 1
+    with pytest.raises(TypeError, match="path must be a str or os.PathLike, got int"):
+        write_gif([np.zeros((8, 8, 3), np.uint8)], 3)
 
 
 def test_a_recording_larger_than_the_bound_is_refused_before_any_step():
