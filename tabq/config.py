@@ -51,8 +51,9 @@ class QLearningConfig:
     """discount factor, in [0, 1]."""
     n_steps: int = 100_000
     """environment steps to train for (all episodes together)."""
-    epsilon: ExponentialDecay | LinearDecay = field(default_factory=ExponentialDecay)
-    """exploration rate as a function of the step."""
+    epsilon: float | ExponentialDecay | LinearDecay = field(default_factory=ExponentialDecay)
+    """exploration rate, in [0, 1], at every step (0.1, as in Sutton and Barto's chapter 6);
+    or a schedule of it, ``epsilon(t)`` at step t."""
     random_ties: bool = True
     """break ties among greedy actions uniformly at random; False takes ``np.argmax``'s
     first tied action (to measure what random tie-breaking is worth)."""
@@ -78,10 +79,7 @@ class QLearningConfig:
             self, "callback_freq", check_int("callback_freq", self.callback_freq, 1, MAX_STEPS)
         )
         if not isinstance(self.epsilon, (ExponentialDecay, LinearDecay)):
-            raise TypeError(
-                "epsilon must be an ExponentialDecay or a LinearDecay, "
-                f"got {type(self.epsilon).__name__}"
-            )
+            set_field(self, "epsilon", check_real("epsilon", self.epsilon, 0.0, 1.0))
         set_field(self, "random_ties", check_bool("random_ties", self.random_ties))
         set_field(
             self,
@@ -93,6 +91,11 @@ class QLearningConfig:
     def alpha_at(self, step: int) -> float:
         """The learning rate of step ``step``: ``alpha``, or ``alpha(step)`` for a schedule."""
         return self.alpha if isinstance(self.alpha, float) else self.alpha(step)
+
+    def epsilon_at(self, step: int) -> float:
+        """The exploration rate of step ``step``: ``epsilon``, or ``epsilon(step)`` for a
+        schedule."""
+        return self.epsilon if isinstance(self.epsilon, float) else self.epsilon(step)
 
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)
@@ -106,9 +109,6 @@ class QLearningConfig:
     @classmethod
     def from_dict(cls, data) -> QLearningConfig:
         data = dict(check_fields(cls, data, "learning"))
-        if "epsilon" in data and not isinstance(data["epsilon"], dict):
-            kind = type(data["epsilon"]).__name__
-            raise TypeError(f"epsilon must be a JSON object, got {kind}")
         for name in ("alpha", "epsilon"):
             if isinstance(data.get(name), dict):
                 data[name] = _schedule_from_dict(name, data[name])

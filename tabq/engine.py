@@ -348,7 +348,7 @@ def train_runs(
         bar.update(length)
         if progress:
             tested = {"best_test": np.max(best_scores)} if test_scores else {}  # once a test ran
-            bar.set_postfix(epsilon=config.epsilon(step), **tested, refresh=False)
+            bar.set_postfix(epsilon=config.epsilon_at(step), **tested, refresh=False)
 
     step = 0
     with (

@@ -201,7 +201,7 @@ def q_learning(
         total=config.n_steps, disable=not progress, desc=UPDATE_RULES[rule], unit="step"
     ) as bar:
         for step in range(config.n_steps):
-            epsilon = config.epsilon(step)
+            epsilon = config.epsilon_at(step)
             # the same uniforms in the same order as the compiled engine draws them
             uniforms = None
             if next_action is None:
@@ -218,12 +218,12 @@ def q_learning(
             if rule == "q-learning":
                 next_value = q_table[next_obs].max()
             elif rule == "expected-sarsa":
-                next_value = expected_sarsa_value(q_table[next_obs], config.epsilon(step + 1))
+                next_value = expected_sarsa_value(q_table[next_obs], config.epsilon_at(step + 1))
             elif rule == "sarsa":
                 next_value = 0.0
                 if not ends_bootstrap:
                     chosen = epsilon_greedy(
-                        q_table[next_obs], rng.random(n_uniforms), config.epsilon(step + 1)
+                        q_table[next_obs], rng.random(n_uniforms), config.epsilon_at(step + 1)
                     )
                     next_value = q_table[next_obs, chosen]
                     next_action = None if truncated else chosen

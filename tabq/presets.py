@@ -51,8 +51,6 @@ def _single(test):
     return None if test is None else (lambda q_table: float(test(q_table[None])[0]))
 
 
-CONSTANT_EPSILON = ExponentialDecay(0.1, 1.0, 0.1)
-"""epsilon 0.1 at every step, as in Sutton and Barto's chapter 6 examples."""
 BLOG_TORQUES = tuple(gaussian_kernel_torques(11, sigma=0.5).round(6).tolist())
 """The blog's 11 Gaussian-kernel torques (sigma 0.5), in [-2, 2]."""
 
@@ -142,7 +140,7 @@ PRESETS: dict[str, Preset] = {
                 alpha=0.5,
                 gamma=1.0,
                 n_steps=25_000,
-                epsilon=CONSTANT_EPSILON,
+                epsilon=0.1,
                 callback_freq=2_500,
             ),
             test=CheckpointTest("exact"),
@@ -158,7 +156,7 @@ PRESETS: dict[str, Preset] = {
                 alpha=0.1,
                 gamma=1.0,
                 n_steps=600,
-                epsilon=CONSTANT_EPSILON,
+                epsilon=0.1,
                 update_rule="double-q",
                 callback_freq=600,
             ),

@@ -178,6 +178,23 @@ def test_a_scheduled_alpha_is_the_scalar_loop_bit_for_bit(alpha, update_rule):
     assert not np.array_equal(constant.q_tables[0], scalar.q_table)  # alpha(t) was used
 
 
+@pytest.mark.parametrize("update_rule", UPDATE_RULES)
+def test_a_constant_epsilon_is_the_scalar_loop_bit_for_bit(update_rule):
+    """epsilon=0.1, as in Sutton and Barto's chapter 6, is the schedule that stays at 0.1."""
+    env_config = ENVS["CliffWalking"]
+    config = QLearningConfig(alpha=0.5, n_steps=5_000, epsilon=0.1, update_rule=update_rule)
+    scalar = q_learning(env_config.make(), config, seed=5, progress=False)
+    compiled = train_runs(env_config, config, seeds=[5], progress=False)
+    np.testing.assert_array_equal(compiled.q_tables[0], scalar.q_table)
+    schedule = dataclasses.replace(config, epsilon=ExponentialDecay(0.1, 1.0, 0.1))
+    scheduled = q_learning(env_config.make(), schedule, seed=5, progress=False)
+    np.testing.assert_array_equal(scheduled.q_table, scalar.q_table)
+    other = train_runs(
+        env_config, dataclasses.replace(config, epsilon=0.3), seeds=[5], progress=False
+    )
+    assert not np.array_equal(other.q_tables[0], scalar.q_table)  # epsilon was used
+
+
 def test_the_presets_train_the_same_table_on_both_engines():
     preset = with_learning(get_preset("frozenlake"), n_steps=20_000)
     compiled = train_preset(preset, seed=1, progress=False)
@@ -364,7 +381,7 @@ def test_on_the_cliff_q_learning_walks_the_edge_and_sarsa_earns_more_on_the_way(
     online = {}
     for rule in ("q-learning", "sarsa"):
         config = QLearningConfig(
-            n_steps=30_000, alpha=0.5, gamma=1.0, epsilon=ExponentialDecay(0.1, 1.0, 0.1),
+            n_steps=30_000, alpha=0.5, gamma=1.0, epsilon=0.1,
             update_rule=rule,
         )  # fmt: skip
         result = train_runs(env_config, config, seeds=list(range(10)), progress=False)
@@ -411,7 +428,7 @@ def q_learning_on_envs_in_turn(envs, config, seed):
         if ahead[j] is None:
             uniforms = rng.random(n_uniforms)
             row = q_table[obs[j]] + other[obs[j]] if rule == "double-q" else q_table[obs[j]]
-            action = choose(row, uniforms, config.epsilon(step))
+            action = choose(row, uniforms, config.epsilon_at(step))
         else:
             action, ahead[j] = ahead[j], None
         next_obs, reward, terminated, truncated, _ = envs[j].step(action)
@@ -420,9 +437,9 @@ def q_learning_on_envs_in_turn(envs, config, seed):
         if rule == "q-learning":
             value = q_table[next_obs].max()
         elif rule == "expected-sarsa":
-            value = expected_sarsa_value(q_table[next_obs], config.epsilon(step + 1))
+            value = expected_sarsa_value(q_table[next_obs], config.epsilon_at(step + 1))
         elif rule == "sarsa" and not ends_bootstrap:
-            chosen = choose(q_table[next_obs], rng.random(n_uniforms), config.epsilon(step + 1))
+            chosen = choose(q_table[next_obs], rng.random(n_uniforms), config.epsilon_at(step + 1))
             value, ahead[j] = q_table[next_obs, chosen], None if truncated else chosen
         elif rule == "double-q":
             coin, keys = uniforms[2 + n_actions], uniforms[3 + n_actions :]

@@ -10,11 +10,11 @@ from tabq.learner import (
     td_target,
     td_update,
 )
-from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.policy import LinearDecay
 
 from .conftest import ChainEnv
 
-NO_EXPLORATION = ExponentialDecay(start=0.0, factor=1.0, floor=0.0)
+NO_EXPLORATION = 0.0  # every action greedy
 
 
 def test_td_target_bootstraps_unless_terminal():
@@ -139,6 +139,13 @@ def test_an_all_zero_start_finds_the_goal_only_with_random_ties(random_ties, rea
             r"alpha floor must be a finite number in \(0.0, 1.0\], got 0.0",
         ),
         ({"alpha": None}, TypeError, "alpha must be a real number, got NoneType None"),
+        ({"epsilon": True}, TypeError, "epsilon must be a real number, got bool"),
+        (
+            {"epsilon": -0.1},
+            ValueError,
+            r"epsilon must be a finite number in \[0.0, 1.0\], got -0.1",
+        ),
+        ({"epsilon": [0.1]}, TypeError, r"epsilon must be a real number, got list \[0.1\]"),
     ],
 )
 def test_bad_hyperparameters_are_refused(kwargs, error, message):
@@ -159,9 +166,6 @@ def test_a_box_action_space_is_refused_naming_the_wrapper():
     )
     with pytest.raises(TypeError, match=r"Discrete action space, got Box.*DiscretizeAction"):
         q_learning(env, QLearningConfig(n_steps=10), seed=0, progress=False)
-
-
-CONSTANT_RANDOM = ExponentialDecay(start=1.0, factor=1.0, floor=1.0)  # every action random
 
 
 def test_expected_sarsa_values_the_next_state_under_epsilon_greedy():
@@ -185,7 +189,7 @@ def test_expected_sarsa_matches_a_hand_computation():
     # Q(1, a) = 0.5 * 1 = 0.5; step 2: Q(0, a) = 0.5 * 0.9 * mean(0.5, 0) = 0.1125, whichever
     # actions were drawn (Q-learning's max would give 0.225).
     config = QLearningConfig(
-        alpha=0.5, gamma=0.9, n_steps=3, epsilon=CONSTANT_RANDOM, update_rule="expected-sarsa"
+        alpha=0.5, gamma=0.9, n_steps=3, epsilon=1.0, update_rule="expected-sarsa"
     )
     result = q_learning(ChainEnv(2, n_actions=2), config, seed=0, progress=False)
     assert result.q_table[0].max() == pytest.approx(0.1125)
@@ -201,9 +205,7 @@ def test_sarsa_bootstraps_from_the_action_it_takes_next(seed):
     # (the only action of state 1 with a value, 0.5), else 0.
     draws = np.random.default_rng(seed)
     a0, a1, a2, a3 = (int(draws.random(4)[1] * 2) for _ in range(4))
-    config = QLearningConfig(
-        alpha=0.5, gamma=0.9, n_steps=3, epsilon=CONSTANT_RANDOM, update_rule="sarsa"
-    )
+    config = QLearningConfig(alpha=0.5, gamma=0.9, n_steps=3, epsilon=1.0, update_rule="sarsa")
     q_table = q_learning(ChainEnv(2, n_actions=2), config, seed=seed, progress=False).q_table
     assert q_table[1, a1] == 0.5 and q_table[1, 1 - a1] == 0.0
     assert q_table[0, a2] == pytest.approx(0.225 if a3 == a1 else 0.0)

@@ -192,7 +192,7 @@ def test_the_tuned_pendulum_observes_angle_and_velocity_in_discrete_bins():
 def test_the_chapter_6_presets_use_the_book_s_parameters():
     cliff, bias = get_preset("cliffwalking").learning, get_preset("maximization-bias").learning
     for learning in (cliff, bias):
-        assert [learning.epsilon(step) for step in (0, 10**6)] == [0.1, 0.1]
+        assert [learning.epsilon_at(step) for step in (0, 10**6)] == [0.1, 0.1]
         assert learning.gamma == 1.0
     assert (cliff.alpha, bias.alpha, bias.update_rule) == (0.5, 0.1, "double-q")
 

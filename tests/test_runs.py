@@ -531,7 +531,9 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
         ({"alpha": {"kind": {}}}, TypeError, "alpha kind must be one of exponential, linear, got"),
         ({"alpha": {"kind": "cosine"}}, ValueError, "alpha kind must be one of .*, got 'cosine'"),
         ({"gamma": float("nan")}, ValueError, "gamma must be a finite number"),
-        ({"epsilon": 0.1}, TypeError, "epsilon must be a JSON object, got float"),
+        ({"epsilon": "0.1"}, TypeError, "epsilon must be a real number, got str '0.1'"),
+        ({"epsilon": 1.5}, ValueError, r"epsilon must be a finite number in \[0.0, 1.0\], got 1.5"),
+        ({"epsilon": None}, TypeError, "epsilon must be a real number, got NoneType None"),
     ],
 )
 def test_bad_learning_fields_are_refused(tmp_path, preset, learning_changes, error, message):
