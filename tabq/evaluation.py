@@ -19,7 +19,7 @@ import numpy as np
 from tabq.checks import check_discrete_env, check_int, check_q_table, check_real, check_real_array
 from tabq.planning import exact_greedy_return, tabular_model, time_bucket_greedy_return
 from tabq.policy import greedy_action
-from tabq.wrappers import TimeBuckets, find_wrapper
+from tabq.wrappers import TimeBuckets, check_time_limit, find_wrapper
 
 __all__ = [
     "EVALUATION_SEED",
@@ -62,12 +62,13 @@ def greedy_returns(
     (3,)
 
     Raises:
-        ValueError: if ``n_episodes < 1``, the seed is negative or the Q-table does not fit
-            the env.
+        ValueError: if ``n_episodes < 1``, the seed is negative, the Q-table does not fit
+            the env, or the env has no time limit (a greedy episode might never end).
     """
     n_episodes = check_int("n_episodes", n_episodes, 1, MAX_EVALUATION_EPISODES)
     seed = check_int("seed", seed, 0)
     check_q_table(q_table, check_discrete_env(env), fits="this env")
+    check_time_limit(env, "greedy evaluation")
     rng = np.random.default_rng(seed)
     returns = np.zeros(n_episodes)
     obs, _ = env.reset(seed=seed)

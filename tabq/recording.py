@@ -12,7 +12,7 @@ import numpy as np
 from tabq.checks import check_discrete_env, check_env, check_int, check_q_table, check_real
 from tabq.evaluation import EVALUATION_SEED, greedy_episode
 from tabq.files import write_atomically
-from tabq.wrappers import time_limit
+from tabq.wrappers import check_time_limit
 
 __all__ = ["MAX_RECORDING_BYTES", "record_frames", "record_gif", "write_gif"]
 
@@ -46,9 +46,7 @@ def record_frames(
     n_episodes = check_int("n_episodes", n_episodes, 1)
     downsample = check_int("downsample", downsample, 1)
     seed = check_int("seed", seed, 0)
-    limit = time_limit(env)
-    if limit is None:
-        raise ValueError("recording needs an env with a time limit: an episode must end")
+    limit = check_time_limit(env, "recording")
     obs, _ = env.reset(seed=seed)
     frame = env.render()[::downsample, ::downsample]
     episode_bytes = (limit + 1) * frame.nbytes

@@ -46,6 +46,23 @@ def time_limit(env: gym.Env) -> int | None:
     return None if limit is None else int(limit._max_episode_steps)
 
 
+def check_time_limit(env: gym.Env, purpose: str) -> int:
+    """``time_limit(env)``, which ``purpose`` (playing greedy episodes) needs: a greedy policy
+    may never reach a terminal state (LEFT on the non-slippery lake's start), and without a
+    time limit its episode never ends.
+
+    Raises:
+        ValueError: if no ``TimeLimit`` wraps ``env``.
+    """
+    limit = time_limit(env)
+    if limit is None:
+        raise ValueError(
+            f"{purpose} needs an env with a time limit, as a greedy episode may never end; "
+            "wrap it in gymnasium.wrappers.TimeLimit(env, max_episode_steps=...)"
+        )
+    return limit
+
+
 class BoxBins:
     """Uniform bins over a box, per dimension ``n`` bins between ``low`` and ``high``::
 

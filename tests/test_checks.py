@@ -255,7 +255,12 @@ class StatesFromOne(gym.ObservationWrapper):
                 gym.make("FrozenLake-v1", render_mode="rgb_array").unwrapped, np.zeros((16, 4))
             ),
             ValueError,
-            "recording needs an env with a time limit: an episode must end",
+            r"recording needs an env with a time limit, .*gymnasium.wrappers.TimeLimit",
+        ),
+        (
+            lambda: greedy_returns(gym.make("FrozenLake-v1").unwrapped, np.zeros((16, 4)), 1),
+            ValueError,
+            "greedy evaluation needs an env with a time limit, as a greedy episode may never end",
         ),
         (
             lambda: EnvConfig(MAXIMIZATION_BIAS_ID).make(render_mode="rgb_array"),
