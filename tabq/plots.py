@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numbers
+
 import matplotlib.axes
 import matplotlib.colors
 import matplotlib.pyplot as plt
@@ -94,14 +96,24 @@ def plot_learning_curve(
 def plot_epsilon_schedule(
     schedule, n_steps: int, ax: plt.Axes | None = None, **plot_kwargs
 ) -> plt.Axes:
-    """epsilon(t) for t = 0 .. n_steps - 1."""
-    if not callable(schedule):
+    """epsilon(t) for t = 0 .. n_steps - 1, of a schedule or of a constant epsilon (as
+    :class:`tabq.QLearningConfig` takes either)."""
+    if callable(schedule):
+        epsilon_at = schedule
+    elif isinstance(schedule, numbers.Real) and not isinstance(schedule, (bool, np.bool_)):
+        constant = check_real("a constant epsilon", schedule, 0.0, 1.0)
+
+        def epsilon_at(step: int) -> float:  # a schedule that never moves
+            return constant
+
+    else:
         raise TypeError(
-            f"schedule must be callable (an epsilon schedule), got {type(schedule).__name__}"
+            "schedule must be an epsilon schedule (a callable) or a constant epsilon, "
+            f"got {type(schedule).__name__}"
         )
     steps = np.arange(check_int("n_steps", n_steps, 1, MAX_SCHEDULE_POINTS))
     ax = _axes(ax)
-    ax.plot(steps, [schedule(int(step)) for step in steps], **plot_kwargs)
+    ax.plot(steps, [epsilon_at(int(step)) for step in steps], **plot_kwargs)
     ax.set_xlabel("environment step")
     ax.set_ylabel("epsilon")
     return ax

@@ -50,6 +50,11 @@ def test_epsilon_schedule_plots_every_step():
     np.testing.assert_allclose(y, [1.0, 0.5, 0.25, 0.125, 0.1])
 
 
+def test_a_constant_epsilon_plots_as_a_flat_line():
+    _, y = plot_epsilon_schedule(0.1, 3).lines[0].get_data()
+    np.testing.assert_array_equal(y, [0.1, 0.1, 0.1])
+
+
 def test_band_draws_the_mean_over_seeds():
     values = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [3.0, 6.0, 9.0]])  # median 0
     _, y = plot_band([1, 2, 3], values).lines[0].get_data()
@@ -150,6 +155,21 @@ def test_the_pendulum_map_puts_angle_across_and_velocity_up():
             lambda: plot_epsilon_schedule(ExponentialDecay(), 2.5),
             TypeError,
             "n_steps must be an integer, got float 2.5",
+        ),
+        (
+            lambda: plot_epsilon_schedule("0.1", 10),
+            TypeError,
+            r"schedule must be an epsilon schedule \(a callable\) or a constant epsilon, got str",
+        ),
+        (
+            lambda: plot_epsilon_schedule(True, 10),
+            TypeError,
+            "schedule must be an epsilon schedule .*, got bool",
+        ),
+        (
+            lambda: plot_epsilon_schedule(1.5, 10),
+            ValueError,
+            r"a constant epsilon must be a finite number in \[0.0, 1.0\], got 1.5",
         ),
         (
             lambda: plot_epsilon_schedule(ExponentialDecay(), 10, ax="left"),
