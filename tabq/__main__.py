@@ -44,10 +44,10 @@ MAX_SEED = 2**63 - 1
 
 
 class _ArgumentParser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line on stderr."""
+    """argparse, but a usage error is one line on stderr, and says where the usage is."""
 
     def error(self, message: str):
-        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _integer(low: int, high: int, what: str):
@@ -75,7 +75,12 @@ _seed = _integer(0, MAX_SEED, "a non-negative integer")
 def _parser() -> argparse.ArgumentParser:
     parser = _ArgumentParser(prog="python -m tabq", description="Tabular Q-learning, done right.")
     parser.add_argument("--version", action="version", version=f"tabq {__version__}")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
+    commands = parser.add_subparsers(
+        dest="command",
+        required=True,
+        metavar="{presets,train,evaluate,record}",  # a missing command is named by its choices
+        parser_class=_ArgumentParser,
+    )
 
     commands.add_parser("presets", help="list the presets")
 

@@ -122,6 +122,27 @@ def test_an_unknown_rule_lists_the_known_ones(tmp_path):
     assert not (tmp_path / "runs").exists()
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            (),
+            "python -m tabq: error: the following arguments are required: "
+            "{presets,train,evaluate,record} (see python -m tabq --help)",
+        ),
+        (
+            ("train",),
+            "python -m tabq train: error: the following arguments are required: preset "
+            "(see python -m tabq train --help)",
+        ),
+    ],
+)
+def test_a_missing_argument_is_named_with_where_the_usage_is(tmp_path, args, message):
+    result = tabq(*args, cwd=tmp_path)
+    assert_one_line_error(result, message)
+    assert result.returncode == 2
+
+
 def test_train_writes_runs_preset_seed_by_default(tmp_path):
     result = tabq("train", "frozenlake", "--steps", 1_000, "--seed", 2, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
