@@ -92,17 +92,19 @@ def check_real(
     high: float = math.inf,
     low_open: bool = False,
     high_open: bool = False,
+    expected: str = "a real number",
 ) -> float:
     """``value`` as a Python float, checked to be a finite real in the interval from ``low``
     to ``high`` (closed unless ``low_open``/``high_open``).
 
     Raises:
-        TypeError: if ``value`` is a bool or not a real number.
+        TypeError: if ``value`` is a bool or not a real number (the message says it must be
+            ``expected``, for a parameter that takes something else too).
         ValueError: if it is NaN, infinite (an integer too large for a float included) or
             outside the interval.
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {_describe(value)}")
+        raise TypeError(f"{name} must be {expected}, got {_describe(value)}")
     opening = "(" if low_open or math.isinf(low) else "["  # a finite number never reaches inf
     closing = ")" if high_open or math.isinf(high) else "]"
     within = f" in {opening}{low}, {high}{closing}"

@@ -69,17 +69,13 @@ class QLearningConfig:
 
     def __post_init__(self) -> None:
         set_field = object.__setattr__  # frozen: store numpy scalars as Python numbers
-        if isinstance(self.alpha, (ExponentialDecay, LinearDecay)):
-            check_real("alpha floor", self.alpha.floor, 0.0, 1.0, low_open=True)
-        else:
-            set_field(self, "alpha", check_real("alpha", self.alpha, 0.0, 1.0, low_open=True))
+        set_field(self, "alpha", _checked_rate("alpha", self.alpha, low_open=True))
+        set_field(self, "epsilon", _checked_rate("epsilon", self.epsilon, low_open=False))
         set_field(self, "gamma", check_real("gamma", self.gamma, 0.0, 1.0))
         set_field(self, "n_steps", check_int("n_steps", self.n_steps, 1, MAX_STEPS))
         set_field(
             self, "callback_freq", check_int("callback_freq", self.callback_freq, 1, MAX_STEPS)
         )
-        if not isinstance(self.epsilon, (ExponentialDecay, LinearDecay)):
-            set_field(self, "epsilon", check_real("epsilon", self.epsilon, 0.0, 1.0))
         set_field(self, "random_ties", check_bool("random_ties", self.random_ties))
         set_field(
             self,
@@ -113,6 +109,16 @@ class QLearningConfig:
             if isinstance(data.get(name), dict):
                 data[name] = _schedule_from_dict(name, data[name])
         return cls(**data)
+
+
+def _checked_rate(name: str, rate, low_open: bool) -> float | ExponentialDecay | LinearDecay:
+    """``rate`` (alpha's or epsilon's) checked: a number in [0, 1] (``(0, 1]`` if
+    ``low_open``), returned as a float, or a schedule whose floor lies there."""
+    if isinstance(rate, (ExponentialDecay, LinearDecay)):
+        check_real(f"{name} floor", rate.floor, 0.0, 1.0, low_open=low_open)
+        return rate
+    expected = "a real number or a schedule (ExponentialDecay, LinearDecay)"
+    return check_real(name, rate, 0.0, 1.0, low_open=low_open, expected=expected)
 
 
 def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay:

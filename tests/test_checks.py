@@ -98,7 +98,11 @@ class StatesFromOne(gym.ObservationWrapper):
 @pytest.mark.parametrize(
     "call, error, message",
     [
-        (lambda: QLearningConfig(alpha=True), TypeError, "alpha must be a real number, got bool"),
+        (
+            lambda: QLearningConfig(alpha=True),
+            TypeError,
+            r"alpha must be a real number or a schedule .*, got bool",
+        ),
         (lambda: QLearningConfig(n_steps=2.0), TypeError, "n_steps must be an integer, got float"),
         (lambda: ExponentialDecay(factor=True), TypeError, "schedule factor must be a real number"),
         (lambda: ExponentialDecay(floor=float("nan")), ValueError, "schedule floor must be a fin"),

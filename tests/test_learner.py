@@ -131,21 +131,38 @@ def test_an_all_zero_start_finds_the_goal_only_with_random_ties(random_ties, rea
         ({"gamma": 1.01}, ValueError, r"gamma must be a finite number in \[0.0, 1.0\], got 1.01"),
         ({"n_steps": 0}, ValueError, r"n_steps must be an integer in \[1, 1000000000000\], got 0"),
         ({"n_steps": 2.5}, TypeError, "n_steps must be an integer, got float 2.5"),
-        ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str '0.1'"),
+        (
+            {"alpha": "0.1"},
+            TypeError,
+            r"alpha must be a real number or a schedule \(ExponentialDecay, LinearDecay\), "
+            "got str '0.1'",
+        ),
         ({"callback_freq": 0}, ValueError, r"callback_freq must be an integer in \[1, .*\], got 0"),
         (
             {"alpha": LinearDecay(0.5, 0.0, 100)},
             ValueError,
             r"alpha floor must be a finite number in \(0.0, 1.0\], got 0.0",
         ),
-        ({"alpha": None}, TypeError, "alpha must be a real number, got NoneType None"),
-        ({"epsilon": True}, TypeError, "epsilon must be a real number, got bool"),
+        (
+            {"alpha": None},
+            TypeError,
+            r"alpha must be a real number or a schedule .*, got NoneType None",
+        ),
+        (
+            {"epsilon": True},
+            TypeError,
+            r"epsilon must be a real number or a schedule .*, got bool",
+        ),
         (
             {"epsilon": -0.1},
             ValueError,
             r"epsilon must be a finite number in \[0.0, 1.0\], got -0.1",
         ),
-        ({"epsilon": [0.1]}, TypeError, r"epsilon must be a real number, got list \[0.1\]"),
+        (
+            {"epsilon": [0.1]},
+            TypeError,
+            r"epsilon must be a real number or a schedule .*, got list \[0.1\]",
+        ),
     ],
 )
 def test_bad_hyperparameters_are_refused(kwargs, error, message):

@@ -515,7 +515,11 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
 @pytest.mark.parametrize(
     "learning_changes, error, message",
     [
-        ({"alpha": "0.1"}, TypeError, "alpha must be a real number, got str"),
+        (
+            {"alpha": "0.1"},
+            TypeError,
+            r"alpha must be a real number or a schedule .*, got str",
+        ),
         ({"n_steps": True}, TypeError, "n_steps must be an integer, got bool"),
         (
             {"epsilon": {"start": 1.0, "factor": 0.9, "floor": 0.1}},
@@ -531,9 +535,17 @@ def test_pendulum_bins_are_bounded_without_overflow(tmp_path, bins, message):
         ({"alpha": {"kind": {}}}, TypeError, "alpha kind must be one of exponential, linear, got"),
         ({"alpha": {"kind": "cosine"}}, ValueError, "alpha kind must be one of .*, got 'cosine'"),
         ({"gamma": float("nan")}, ValueError, "gamma must be a finite number"),
-        ({"epsilon": "0.1"}, TypeError, "epsilon must be a real number, got str '0.1'"),
+        (
+            {"epsilon": "0.1"},
+            TypeError,
+            r"epsilon must be a real number or a schedule .*, got str '0.1'",
+        ),
         ({"epsilon": 1.5}, ValueError, r"epsilon must be a finite number in \[0.0, 1.0\], got 1.5"),
-        ({"epsilon": None}, TypeError, "epsilon must be a real number, got NoneType None"),
+        (
+            {"epsilon": None},
+            TypeError,
+            r"epsilon must be a real number or a schedule .*, got NoneType None",
+        ),
     ],
 )
 def test_bad_learning_fields_are_refused(tmp_path, preset, learning_changes, error, message):
