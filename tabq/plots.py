@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numbers
-
 import matplotlib.axes
 import matplotlib.colors
 import matplotlib.pyplot as plt
@@ -100,17 +98,13 @@ def plot_epsilon_schedule(
     :class:`tabq.QLearningConfig` takes either)."""
     if callable(schedule):
         epsilon_at = schedule
-    elif isinstance(schedule, numbers.Real) and not isinstance(schedule, (bool, np.bool_)):
-        constant = check_real("a constant epsilon", schedule, 0.0, 1.0)
+    else:
+        expected = "an epsilon schedule (a callable) or a constant epsilon"
+        constant = check_real("schedule", schedule, 0.0, 1.0, expected=expected)
 
         def epsilon_at(step: int) -> float:  # a schedule that never moves
             return constant
 
-    else:
-        raise TypeError(
-            "schedule must be an epsilon schedule (a callable) or a constant epsilon, "
-            f"got {type(schedule).__name__}"
-        )
     steps = np.arange(check_int("n_steps", n_steps, 1, MAX_SCHEDULE_POINTS))
     ax = _axes(ax)
     ax.plot(steps, [epsilon_at(int(step)) for step in steps], **plot_kwargs)

@@ -159,7 +159,8 @@ def test_the_pendulum_map_puts_angle_across_and_velocity_up():
         (
             lambda: plot_epsilon_schedule("0.1", 10),
             TypeError,
-            r"schedule must be an epsilon schedule \(a callable\) or a constant epsilon, got str",
+            r"schedule must be an epsilon schedule \(a callable\) or a constant epsilon, "
+            "got str '0.1'",
         ),
         (
             lambda: plot_epsilon_schedule(True, 10),
@@ -169,7 +170,7 @@ def test_the_pendulum_map_puts_angle_across_and_velocity_up():
         (
             lambda: plot_epsilon_schedule(1.5, 10),
             ValueError,
-            r"a constant epsilon must be a finite number in \[0.0, 1.0\], got 1.5",
+            r"schedule must be a finite number in \[0.0, 1.0\], got 1.5",
         ),
         (
             lambda: plot_epsilon_schedule(ExponentialDecay(), 10, ax="left"),
