@@ -310,9 +310,12 @@ def train_runs(
     # callback_freq 10,000 then cut them into 0.25 ms segments, each a thread's start and join)
     test_every = config.callback_freq if callback is not None else n_steps
     chunk = max(1, min(CHUNK_ENTRIES // n_runs, test_every, n_steps))
-    ended_returns = np.zeros((n_runs, chunk))
-    ended_lengths = np.zeros((n_runs, chunk), dtype=np.int64)
-    ended_steps = np.zeros((n_runs, chunk), dtype=np.int64)
+    # room for an episode ending at every step of a chunk; only the first n_ended[r] entries
+    # are ever read, so they need no zeros (zeros made two runs of FrozenLake8x8's 1M steps
+    # take a median 31.8 ms against 26.4, over 40 calls: 48 MB of them written)
+    ended_returns = np.empty((n_runs, chunk))
+    ended_lengths = np.empty((n_runs, chunk), dtype=np.int64)
+    ended_steps = np.empty((n_runs, chunk), dtype=np.int64)
     n_ended = np.zeros(n_runs, dtype=np.int64)
     ended_buffers = (ended_returns, ended_lengths, ended_steps)
     ended = [([], [], []) for _ in range(n_runs)]  # per run: returns, lengths, end steps
