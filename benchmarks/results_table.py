@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from preset_quality import measure_preset
-from throughput import measure
+from throughput import measure, medians, paired_ratios, ratio_spread
 
 import tabq
 from tabq.files import write_atomically
@@ -67,20 +67,31 @@ def preset_rows(n_seeds: int, n_blog_seeds: int, n_episodes: int) -> list[str]:
     return rows
 
 
-def throughput_rows(n_steps: int, n_repeats: int) -> list[str]:
+def throughput_rows(n_steps: int, n_repeats: int) -> tuple[list[str], list[str]]:
+    """The throughput table's rows, and the two-cores table's."""
     rows = [
         "| env | loop | env steps/s | × the blog's loop | × the bare loop's time |",
         "| --- | --- | --- | --- | --- |",
     ]
+    ratio_rows = [
+        "| env | two runs in threads | the same, tested | two runs in processes "
+        "| the arithmetic loop | threads / processes |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
     for env_name in ("frozenlake", "pendulum"):
-        median = measure(env_name, n_steps, n_repeats)
+        rates = measure(env_name, n_steps, n_repeats)
+        label = {"frozenlake": "frozenlake8x8"}.get(env_name, env_name)
+        median = medians(rates)
         for loop, rate in median.items():
-            label = {"frozenlake": "frozenlake8x8"}.get(env_name, env_name)
             rows.append(
                 f"| {label} | {loop} | {rate:,.0f} | {rate / median['blog']:.1f} | "
                 f"{median['bare env.step'] / rate:.3g} |"
             )
-    return rows
+        ratios = paired_ratios(rates)
+        ratio_rows.append(
+            f"| {label} | " + " | ".join(ratio_spread(values) for values in ratios.values()) + " |"
+        )
+    return rows, ratio_rows
 
 
 def main() -> None:
@@ -89,8 +100,9 @@ def main() -> None:
     parser.add_argument("--blog-seeds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=500)
     parser.add_argument("--steps", type=int, default=50_000)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=9)
     args = parser.parse_args()
+    throughput, on_two_cores = throughput_rows(args.steps, args.repeats)
     lines = [
         BEGIN,
         f"Written by `python benchmarks/results_table.py`: each preset trained on seeds 0.., "
@@ -103,7 +115,14 @@ def main() -> None:
         f"Throughput, all loops in one run, median of {args.repeats} (see "
         "`benchmarks/throughput.py` for what each loop is):",
         "",
-        *throughput_rows(args.steps, args.repeats),
+        *throughput,
+        "",
+        "Round by round, two cores against one (a round's rate on two cores over its rate "
+        "on one) and threads against processes: the median (min to max) over the same "
+        f"{args.repeats} rounds. The arithmetic loop, compiled and touching no memory, gives "
+        "what two cores of the machine gave code that shares nothing in those rounds:",
+        "",
+        *on_two_cores,
         END,
     ]
     text = README.read_text()

@@ -17,7 +17,14 @@ For each env, interleaved and repeated (the median is reported: the machine is s
 - tabq compiled R=1 and R=2, tested: the same, with a periodic test every 10,000 steps
   that takes no time (a callback returning zeros): what the engine spends around its tests;
 - tabq compiled, 2 processes: the same two runs, one in each of two worker processes (one
-  process per core), started warm, so that the row compares the two ways to use the cores.
+  process per core), started warm, so that the row compares the two ways to use the cores;
+- arithmetic R=1 and R=2: a compiled loop of integer arithmetic that reads and writes no
+  memory, about as long as a compiled run of FrozenLake8x8, on one thread and on two: what
+  two cores of this machine give code that shares nothing (not a row of the table).
+
+Two cores against one is measured round by round: a round's rate on two cores over the same
+round's rate on one (the machine is shared, and a ratio of two medians taken at different
+moments mixes two moments' noise); so is threads against processes.
 
 FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use the blog's
 discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
@@ -32,6 +39,7 @@ import dataclasses
 import multiprocessing
 import os
 import statistics
+import threading
 import time
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
@@ -41,6 +49,7 @@ import numpy as np
 from tqdm import tqdm
 
 import tabq
+from tabq.compiling import cached_njit
 from tabq.wrappers import DiscreteActions, DiscretizeBox, gaussian_kernel_torques
 
 RUNS = (1, 2)
@@ -49,6 +58,16 @@ COMPILED_FACTOR = 200
 """How many times the Python loops' steps a compiled run takes."""
 TEST_EVERY = 10_000
 """Steps between two periodic tests in the "tested" rows (the frozenlake8x8 preset's)."""
+ARITHMETIC_FACTOR = 8
+"""Iterations of the arithmetic loop per step of a compiled run (about as long as one run of
+FrozenLake8x8)."""
+PAIRED = {  # a ratio measured round by round -> (its numerator's loop, its denominator's)
+    "threads": ("tabq compiled R=2", "tabq compiled R=1"),
+    "threads, tested": ("tabq compiled R=2, tested", "tabq compiled R=1, tested"),
+    "processes": ("tabq compiled, 2 processes", "tabq compiled R=1"),
+    "arithmetic": ("arithmetic R=2", "arithmetic R=1"),
+    "threads / processes": ("tabq compiled R=2", "tabq compiled, 2 processes"),
+}
 TORQUES = gaussian_kernel_torques(11, sigma=0.5)
 PENDULUM_LOW, PENDULUM_HIGH, PENDULUM_BINS = np.array([-1, -1, -8]), np.array([1, 1, 8]), 10
 
@@ -124,6 +143,35 @@ def bare_loop(make_env, n_steps: int, seed: int) -> None:
             env.reset()
 
 
+@cached_njit(nogil=True)
+def arithmetic(n_iterations: int, seed: int) -> int:
+    """Six independent xorshift64 streams stepped ``n_iterations`` times: compiled work that
+    touches no memory, so that two threads running it share nothing but the cores."""
+    a, b, c = np.uint64(6 * seed + 1), np.uint64(6 * seed + 2), np.uint64(6 * seed + 3)
+    d, e, f = np.uint64(6 * seed + 4), np.uint64(6 * seed + 5), np.uint64(6 * seed + 6)
+    for _ in range(n_iterations):
+        a, b, c = xorshift(a), xorshift(b), xorshift(c)
+        d, e, f = xorshift(d), xorshift(e), xorshift(f)
+    return a ^ b ^ c ^ d ^ e ^ f
+
+
+@cached_njit(inline="always")
+def xorshift(x):
+    """Marsaglia's xorshift64 step (13, 7, 17)."""
+    x ^= x << np.uint64(13)
+    x ^= x >> np.uint64(7)
+    return x ^ (x << np.uint64(17))
+
+
+def on_two_threads(function, *args) -> None:
+    """``function(*args)`` in this thread and, at once, in another (``function`` releases the
+    GIL)."""
+    other = threading.Thread(target=function, args=args)
+    other.start()
+    function(*args)
+    other.join()
+
+
 def compiled_env_of(env_name: str) -> tabq.EnvConfig:
     """The env the compiled engine runs: the 8x8 lake, or Pendulum in the targets' bins."""
     if env_name == "frozenlake":
@@ -196,6 +244,13 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
         in_processes,
         compiled_config.n_steps * max(RUNS),
     )
+    n_iterations = ARITHMETIC_FACTOR * compiled_config.n_steps
+    arithmetic(1, 0)  # compile, or load
+    result["arithmetic R=1"] = (lambda seed: arithmetic(n_iterations, seed), n_iterations)
+    result["arithmetic R=2"] = (
+        lambda seed: on_two_threads(arithmetic, n_iterations, seed),
+        2 * n_iterations,
+    )
     return result
 
 
@@ -209,8 +264,9 @@ def train_compiled(env_config, config, seed: int) -> None:
     tabq.engine.train_runs(env_config, config, seeds=[seed], progress=False)
 
 
-def measure(env_name: str, n_steps: int, n_repeats: int) -> dict[str, float]:
-    """Median env steps per second of every loop, interleaved over ``n_repeats`` rounds."""
+def measure(env_name: str, n_steps: int, n_repeats: int) -> dict[str, list[float]]:
+    """Env steps per second of every loop (the arithmetic loop's iterations per second) in
+    each of ``n_repeats`` rounds, every loop once a round."""
     with ProcessPoolExecutor(
         max(RUNS),
         mp_context=multiprocessing.get_context("spawn"),
@@ -226,7 +282,29 @@ def measure(env_name: str, n_steps: int, n_repeats: int) -> dict[str, float]:
                 started = time.perf_counter()
                 loop(repeat)
                 rates[name].append(total_steps / (time.perf_counter() - started))
-    return {name: statistics.median(values) for name, values in rates.items()}
+    return rates
+
+
+def medians(rates: dict[str, list[float]]) -> dict[str, float]:
+    """Each loop's median rate over the rounds, the arithmetic loop's left out."""
+    return {
+        name: statistics.median(values)
+        for name, values in rates.items()
+        if not name.startswith("arithmetic")
+    }
+
+
+def paired_ratios(rates: dict[str, list[float]]) -> dict[str, list[float]]:
+    """Each ratio of :data:`PAIRED`, round by round: a round's rate of one loop over the same
+    round's rate of the other (two cores over one, or threads over processes)."""
+    return {
+        name: [above / below for above, below in zip(rates[top], rates[bottom], strict=True)]
+        for name, (top, bottom) in PAIRED.items()
+    }
+
+
+def ratio_spread(ratios: list[float]) -> str:
+    return f"{statistics.median(ratios):.2f} ({min(ratios):.2f} to {max(ratios):.2f})"
 
 
 def main() -> None:
@@ -240,10 +318,11 @@ def main() -> None:
         default=50_000,
         help=f"steps of the Python loops (the compiled ones take {COMPILED_FACTOR}x a run)",
     )
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=9)
     args = parser.parse_args()
     for env_name in args.env:
-        median = measure(env_name, args.steps, args.repeats)
+        rates = measure(env_name, args.steps, args.repeats)
+        median = medians(rates)
         print(f"\n{env_name}: env steps per second, median of {args.repeats}")
         print(f"{'loop':28} {'steps/s':>12} {'us/step':>9} {'x blog':>8} {'x bare time':>12}")
         for name, rate in median.items():
@@ -251,6 +330,9 @@ def main() -> None:
                 f"{name:28} {rate:12,.0f} {1e6 / rate:9.2f} {rate / median['blog']:8.1f} "
                 f"{median['bare env.step'] / rate:12.2f}"
             )
+        print("round by round, two cores over one, threads over processes: median (min to max)")
+        for name, ratios in paired_ratios(rates).items():
+            print(f"{name:28} {ratio_spread(ratios)}")
 
 
 if __name__ == "__main__":
