@@ -197,15 +197,15 @@ def check_discrete_env(env: gym.Env) -> tuple[int, int]:
             not ``gymnasium.spaces.Discrete`` (naming the wrapper that would make it so).
     """
     check_env(env)
-    fixes = {
-        "observation": "gymnasium.wrappers.DiscretizeObservation",
-        "action": "gymnasium.wrappers.DiscretizeAction",
+    fixes = {  # tabq's wrapper, and gymnasium's
+        "observation": "tabq.DiscretizeBox(env, bins) or gymnasium.wrappers.DiscretizeObservation",
+        "action": "tabq.DiscreteActions(env, actions) or gymnasium.wrappers.DiscretizeAction",
     }
     for kind, space in (("observation", env.observation_space), ("action", env.action_space)):
         if not isinstance(space, gym.spaces.Discrete):
             raise TypeError(
                 f"tabular Q-learning needs a Discrete {kind} space, got {space}; "
-                f"wrap the env in a discretizing wrapper such as {fixes[kind]}"
+                f"wrap the env in a discretizing wrapper: {fixes[kind]}"
             )
         if space.start != 0:
             raise ValueError(f"the {kind} space must start at 0, got {space}")

@@ -172,7 +172,9 @@ def test_bad_hyperparameters_are_refused(kwargs, error, message):
 
 def test_a_box_observation_space_is_refused_naming_the_wrapper():
     with pytest.raises(
-        TypeError, match=r"Discrete observation space, got Box.*DiscretizeObservation"
+        TypeError,
+        match=r"Discrete observation space, got Box.*: tabq.DiscretizeBox\(env, bins\) or "
+        r"gymnasium.wrappers.DiscretizeObservation$",
     ):
         q_learning(gym.make("CartPole-v1"), QLearningConfig(n_steps=10), seed=0, progress=False)
 
@@ -181,7 +183,11 @@ def test_a_box_action_space_is_refused_naming_the_wrapper():
     env = gym.wrappers.TransformObservation(
         gym.make("Pendulum-v1"), lambda obs: 0, gym.spaces.Discrete(1)
     )
-    with pytest.raises(TypeError, match=r"Discrete action space, got Box.*DiscretizeAction"):
+    with pytest.raises(
+        TypeError,
+        match=r"Discrete action space, got Box.*: tabq.DiscreteActions\(env, actions\) or "
+        r"gymnasium.wrappers.DiscretizeAction$",
+    ):
         q_learning(env, QLearningConfig(n_steps=10), seed=0, progress=False)
 
 
