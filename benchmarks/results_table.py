@@ -7,7 +7,7 @@ FrozenLake and Pendulum, then replaces the text between the ``results:begin`` an
 ``results:end`` markers of README.md with tables built from those numbers (nothing in them
 is typed by hand). The external anchors (RL Baselines3 Zoo's published scores, a
 dynamic-programming ceiling computed by ``pendulum_ceiling.py``) are quoted as such. About
-2 minutes on two cores.
+2.5 minutes on two cores (2 min 25 s in the last run, 9 rounds of throughput).
 """
 
 from __future__ import annotations
