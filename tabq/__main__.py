@@ -54,8 +54,10 @@ def _integer(low: int, high: int, what: str):
     """An argparse type: an integer in [low, high]."""
 
     def parse(text: str) -> int:
+        if len(text) > 40:  # no count or seed needs more digits; never parse a part of it
+            raise argparse.ArgumentTypeError(f"expected {what}, got {len(text):,} characters")
         try:
-            value = int(text[:40])
+            value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}") from None
         if not low <= value <= high:

@@ -174,6 +174,16 @@ def test_counts_that_are_not_integers_are_refused(flag, value):
     )
 
 
+@pytest.mark.parametrize("flag", ["--steps", "--seed"])
+def test_an_integer_too_long_to_be_one_is_refused_not_cut(tmp_path, flag):
+    padded = "0" * 39 + "2000"  # its first 40 characters read 2
+    assert_one_line_error(
+        tabq("train", "frozenlake", flag, padded, cwd=tmp_path),
+        f"argument {flag}: expected a {'positive' if flag == '--steps' else 'non-negative'} "
+        "integer, got 43 characters",
+    )
+
+
 def test_a_missing_run_file_is_one_line(tmp_path):
     assert_one_line_error(tabq("evaluate", tmp_path / "missing.npz"), "run file not found")
 
