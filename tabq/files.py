@@ -18,17 +18,26 @@ __all__ = ["check_file_name", "check_writable", "write_atomically"]
 
 
 def check_file_name(path: str | Path, refusal: str) -> Path:
-    """``path`` as a :class:`~pathlib.Path`, if it ends in a file name.
+    """``path`` as a :class:`~pathlib.Path`, if it is one and ends in a file name.
 
     ``Path`` reads ``"runs/"`` as ``runs`` and ``""`` as ``.``, so a path that names a folder
     would otherwise be taken for a file of that name.
 
+    Args:
+        path: a ``str`` or an ``os.PathLike``.
+        refusal: what is refused, with ``{path}`` where the path goes, such as
+            ``"refusing to write {path}"``.
+
     Raises:
-        ValueError: ``refusal`` (such as ``"refusing to write 'runs/'"``) and why, if the path
-            is empty or ends in ``/``, ``.`` or ``..``.
+        TypeError: if ``path`` is neither a ``str`` nor an ``os.PathLike``.
+        ValueError: the refusal and why, if the path is empty or ends in ``/``, ``.`` or
+            ``..``.
     """
+    if not isinstance(path, str | os.PathLike):
+        raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
     if os.path.basename(os.fspath(path)) in ("", ".", ".."):
-        raise ValueError(f"{refusal}: expected a path that ends in a file name")
+        refused = refusal.format(path=repr(os.fspath(path)))
+        raise ValueError(f"{refused}: expected a path that ends in a file name")
     return Path(path)
 
 
@@ -36,13 +45,14 @@ def check_writable(path: str | Path) -> Path:
     """Check, before any work, that :func:`write_atomically` can write ``path``.
 
     Raises:
+        TypeError: if ``path`` is not a path (see :func:`check_file_name`).
         ValueError: if ``path`` does not end in a file name (see :func:`check_file_name`), is
             a directory, a symlink or another non-regular file, or a folder on its way is a
             file.
         PermissionError: if no file can be created in its folder (or the first existing one
             above), as found by creating and removing one.
     """
-    path = check_file_name(path, f"refusing to write {os.fspath(path)!r}")
+    path = check_file_name(path, "refusing to write {path}")
     if path.is_symlink():
         raise ValueError(f"refusing to write {path}: it is a symlink")
     if path.exists() and not path.is_file():
@@ -76,7 +86,7 @@ def write_atomically(path: str | Path, data: bytes) -> Path:
     is interrupted on the way, ``path`` keeps its old content and no temporary is left.
 
     Raises:
-        ValueError, PermissionError: see :func:`check_writable`.
+        TypeError, ValueError, PermissionError: see :func:`check_writable`.
     """
     path = check_writable(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ import numpy as np
 
 from tabq.checks import check_discrete_env, check_env, check_int, check_q_table, check_real
 from tabq.evaluation import EVALUATION_SEED, greedy_episode
-from tabq.files import write_atomically
+from tabq.files import check_file_name, write_atomically
 from tabq.wrappers import check_time_limit
 
 __all__ = ["MAX_RECORDING_BYTES", "record_frames", "record_gif", "write_gif"]
@@ -72,9 +72,7 @@ def record_frames(
 def _check_gif_path(path: str | Path) -> None:
     """A GIF goes to a ``.gif`` file: under another name (``out.png``) it would pass for what
     it is not."""
-    if not isinstance(path, str | os.PathLike):
-        raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
-    if Path(path).suffix.lower() != ".gif":
+    if check_file_name(path, "refusing to write {path}").suffix.lower() != ".gif":
         raise ValueError(f"a GIF's path must end in .gif, got {os.fspath(path)!r}")
 
 

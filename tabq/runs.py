@@ -23,7 +23,6 @@ import io
 import json
 import lzma
 import math
-import os
 import zipfile
 import zlib
 from collections import Counter
@@ -201,7 +200,7 @@ def load_run(path: str | Path) -> Run:
         ValueError, TypeError: if it is not a run file of this format, or anything in it is
             out of place, naming what.
     """
-    path = check_file_name(path, f"{os.fspath(path)!r} is not a run file")
+    path = check_file_name(path, "{path} is not a run file")
     if not path.exists():
         raise FileNotFoundError(f"run file not found: {path}")
     if not path.is_file():

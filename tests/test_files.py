@@ -5,6 +5,7 @@ import stat
 import pytest
 
 from tabq.files import check_writable, write_atomically
+from tabq.runs import load_run
 
 
 def test_a_new_file_honours_the_umask(tmp_path):
@@ -79,6 +80,15 @@ def test_a_path_that_names_a_folder_is_refused(tmp_path, ending):
         write_atomically(path, b"new")
     assert (tmp_path / "runs").read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
+
+
+@pytest.mark.parametrize("path", [3, None, b"run.npz", ["run.npz"]])
+def test_a_path_that_is_not_a_path_is_a_type_error_naming_what_came(path):
+    expected = f"^path must be a str or os.PathLike, got {type(path).__name__}$"
+    with pytest.raises(TypeError, match=expected):
+        check_writable(path)
+    with pytest.raises(TypeError, match=expected):
+        load_run(path)
 
 
 def test_a_character_device_is_refused_before_writing():
