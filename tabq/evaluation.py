@@ -201,7 +201,7 @@ class BlogTest:
     """
 
     def __init__(self, env: gym.Env, n_steps: int = 1_000, seed: int = EVALUATION_SEED):
-        check_discrete_env(env)
+        self._table_shape = check_discrete_env(env)
         check_int("n_steps", n_steps, 1, MAX_TEST_LENGTH)
         check_int("seed", seed, 0)
         self.env, self.n_steps, self.seed = env, n_steps, seed
@@ -209,6 +209,7 @@ class BlogTest:
         self._obs = None
 
     def __call__(self, q_table: np.ndarray) -> float:
+        check_q_table(q_table, self._table_shape, fits="this env")
         if self._obs is None:
             self._obs, _ = self.env.reset(seed=self.seed)
         finished_returns, episode_return = [], 0.0

@@ -236,6 +236,11 @@ class StatesFromOne(gym.ObservationWrapper):
             r"q_tables must have shape \(2, 16, 4\), got \(3, 16, 4\)",
         ),
         (
+            lambda: BlogTest(frozen_lake(), n_steps=10, seed=0)(np.zeros((2, 2))),
+            ValueError,
+            r"Q-table must have shape \(16, 4\) for this env, got \(2, 2\)",
+        ),
+        (
             lambda: generator_states([np.random.Generator(np.random.MT19937(0))]),
             TypeError,
             "expected PCG64 generators, got <numpy.random._mt19937.MT19937",
