@@ -70,18 +70,26 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
     return value
 
 
+MAX_SEEDS = 100_000
+"""The most seeds (runs) one call takes: ten times the 10,000 runs of Sutton and Barto's
+Figure 6.5, which notebook 06 trains in one call."""
+
+
 def check_seeds(seeds) -> list[int]:
-    """``seeds`` as a non-empty list of Python ints, each an integer ``>= 0``.
+    """``seeds`` as a non-empty list of Python ints, each an integer ``>= 0``, at most
+    :data:`MAX_SEEDS` of them.
 
     Raises:
         TypeError: if ``seeds`` is not a sequence (an int or a string included) or a seed is
             not an integer.
-        ValueError: if it is empty or a seed is negative.
+        ValueError: if it is empty or too long, or a seed is negative.
     """
     if isinstance(seeds, (str, bytes)) or not isinstance(seeds, (Sequence, np.ndarray)):
         raise TypeError(f"seeds must be a sequence of integers, got {_describe(seeds)}")
     if len(seeds) == 0:
         raise ValueError("seeds must hold at least one seed, got none")
+    if len(seeds) > MAX_SEEDS:  # before a generator is made for each
+        raise ValueError(f"seeds must hold at most {MAX_SEEDS:,} seeds, got {len(seeds):,}")
     return [check_int("seed", seed, 0) for seed in seeds]
 
 

@@ -66,6 +66,11 @@ CHUNK_ENTRIES = 1 << 21
 that many entries)."""
 CACHE_LINE = 64
 """Bytes: what two cores must not both write, or the line moves between them at every write."""
+MAX_CALL_ENTRIES = 100_000_000
+"""The most Q-table entries one :func:`train_runs` call holds over its runs: 800 MB a copy
+(it keeps the tables and the best ones, and double-q's second tables)."""
+MAX_CALL_ENVS = 10_000_000
+"""The most envs one :func:`train_runs` call steps over its runs (about 100 bytes each)."""
 
 
 def per_run_rows(n_runs: int, shape: tuple[int, ...], dtype=np.float64, fill=0) -> np.ndarray:
@@ -245,6 +250,22 @@ class RunsResult:
         )
 
 
+def _check_call_size(n_runs: int, n_envs: int, table_shape: tuple[int, int]) -> None:
+    """Refuse, before anything is allocated, a call whose runs' tables or envs together
+    exceed :data:`MAX_CALL_ENTRIES` or :data:`MAX_CALL_ENVS`."""
+    n_entries = n_runs * table_shape[0] * table_shape[1]
+    if n_entries > MAX_CALL_ENTRIES:
+        raise ValueError(
+            f"{n_runs:,} runs of a {table_shape} Q-table hold {n_entries:,} entries, more "
+            f"than one call takes ({MAX_CALL_ENTRIES:,}); train fewer seeds per call"
+        )
+    if n_runs * n_envs > MAX_CALL_ENVS:
+        raise ValueError(
+            f"{n_runs:,} runs of {n_envs:,} envs step {n_runs * n_envs:,} envs, more than one "
+            f"call takes ({MAX_CALL_ENVS:,}); train fewer seeds per call"
+        )
+
+
 def train_runs(
     env_config: EnvConfig,
     config: QLearningConfig,
@@ -265,6 +286,10 @@ def train_runs(
         callback: called as ``callback(q_tables)`` every ``config.callback_freq`` steps; it
             returns one score per run, and each run keeps its best-scoring table.
         progress: show a tqdm bar (environment steps of one run).
+
+    Raises:
+        TypeError, ValueError: for a bad argument, or a call whose runs together hold more
+            than :data:`MAX_CALL_ENTRIES` table entries or :data:`MAX_CALL_ENVS` envs.
     """
     if not isinstance(config, QLearningConfig):
         raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
@@ -277,6 +302,7 @@ def train_runs(
 
     double_q = config.update_rule == "double-q"
     table_shape = (model.n_states, model.n_actions)
+    _check_call_size(n_runs, n_envs, table_shape)
     # the loop steps each run's table in rows padded from the next run's (no cache line holds
     # two runs' entries); q_tables[r] is the table itself. double-q's second tables (for the
     # other rules a placeholder): it acts on the mean of both

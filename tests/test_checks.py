@@ -198,6 +198,36 @@ class StatesFromOne(gym.ObservationWrapper):
             "seeds must hold at least one seed, got none",
         ),
         (
+            lambda: train_runs(
+                get_preset("frozenlake"), range(100_001), n_steps=10, progress=False
+            ),
+            ValueError,
+            "seeds must hold at most 100,000 seeds, got 100,001",
+        ),
+        (
+            lambda: train_runs_on_engine(
+                get_preset("taxi").env,
+                QLearningConfig(n_steps=10),
+                seeds=range(40_000),
+                progress=False,
+            ),
+            ValueError,
+            r"40,000 runs of a \(500, 6\) Q-table hold 120,000,000 entries, more than one call "
+            r"takes \(100,000,000\); train fewer seeds per call",
+        ),
+        (
+            lambda: train_runs_on_engine(
+                EnvConfig("FrozenLake-v1"),
+                QLearningConfig(n_steps=10),
+                seeds=range(101),
+                n_envs=100_000,
+                progress=False,
+            ),
+            ValueError,
+            r"101 runs of 100,000 envs step 10,100,000 envs, more than one call takes "
+            r"\(10,000,000\); train fewer seeds per call",
+        ),
+        (
             lambda: train_runs("frozenlake", [0], progress=False),
             TypeError,
             r"preset must be a tabq.Preset \(tabq.get_preset\('frozenlake'\) gives one\), got str",
