@@ -4,7 +4,7 @@ The package behind the tutorial series: one module per concept, the names the no
 the README and the command line use re-exported here, grouped in ``__all__`` by topic.
 """
 
-from importlib.metadata import version
+from importlib.metadata import version as _distribution_version
 
 from tabq import engine, plots
 from tabq.config import UPDATE_RULES, CheckpointTest, Preset, QLearningConfig
@@ -51,7 +51,7 @@ from tabq.wrappers import (
     gaussian_kernel_torques,
 )
 
-__version__ = version("tabq")
+__version__ = _distribution_version("tabq")
 
 __all__ = [
     "engine",

@@ -8,6 +8,7 @@ that finds the parameter nobody thought to check.
 """
 
 import contextlib
+import importlib.metadata
 import inspect
 import signal
 import warnings
@@ -258,6 +259,17 @@ def public_callables():
             if callable(getattr(module, name)) and id(getattr(module, name)) not in exported
         ]
     return sorted(name for name in names if not inspect.ismodule(getattr(tabq, name, None)))
+
+
+def test_the_package_holds_nothing_public_beyond_its_api_and_its_modules():
+    # a name imported into tabq/__init__.py for its own use would pass for the API
+    stray = [
+        name
+        for name, value in vars(tabq).items()
+        if not name.startswith("_") and name not in tabq.__all__ and not inspect.ismodule(value)
+    ]
+    assert stray == []
+    assert tabq.__version__ == importlib.metadata.version("tabq")
 
 
 def test_every_public_callable_is_swept_or_says_why_not(tmp_path):
