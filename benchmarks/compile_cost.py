@@ -3,7 +3,7 @@
     python benchmarks/compile_cost.py [--repeats K]
 
 For each env (FrozenLake8x8-v1; the `pendulum` preset's env, its angle features), in a new
-numba cache directory, one fresh process times its first ``tabq.engine.train_runs`` (a
+numba cache directory, one fresh process times its first ``tabq.train_runs`` (a
 1,000-step Q-learning run: numba compiles the training loop of that rule and env) and its
 first ``tabq.engine.held_out_returns`` (the evaluation loop); then a second process, on the
 same cache, does the same. Each process also counts the functions numba compiled (tabq's and
@@ -41,7 +41,7 @@ def child(env_name: str) -> None:
     imported = time.perf_counter()
     with event.install_recorder("numba:compile") as recorder:
         config = tabq.QLearningConfig(n_steps=1000)
-        result = tabq.engine.train_runs(env, config, seeds=[0], progress=False)
+        result = tabq.train_runs(env, config, seeds=[0], progress=False)
         trained = time.perf_counter()
         tabq.engine.held_out_returns(env, result.q_tables, 10)
         evaluated = time.perf_counter()

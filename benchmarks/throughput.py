@@ -10,7 +10,7 @@ For each env, interleaved and repeated (the median is reported: the machine is s
   multiplied each step; a tqdm bar updated every step; its 1,000-step test every 5,000 steps;
   truncation treated as terminal);
 - tabq scalar: ``tabq.q_learning`` on the same gymnasium env (test off, no progress bar);
-- tabq compiled R=1: ``tabq.engine.train_runs``, one run (one core), 200x the steps (at
+- tabq compiled R=1: ``tabq.train_runs``, one run (one core), 200x the steps (at
   20x, 1M steps took 50 ms on FrozenLake and its fixed costs showed);
 - tabq compiled R=2: two runs at once (two cores, two threads of one process), 200x the steps
   each;
@@ -214,7 +214,7 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
         n_steps=COMPILED_FACTOR * n_steps,
         epsilon=tabq.ExponentialDecay(1.0, 0.9999995, 0.05),
     )
-    tabq.engine.train_runs(compiled_env, config, seeds=[0], progress=False)  # compile, or load
+    tabq.train_runs(compiled_env, config, seeds=[0], progress=False)  # compile, or load
     # each as R=1 and R=2, and again meeting for a test every 10,000 steps (a test that takes
     # no time): what the engine spends around the periodic tests
     tested_config = dataclasses.replace(compiled_config, callback_freq=TEST_EVERY)
@@ -226,7 +226,7 @@ def loops(env_name: str, n_steps: int, pool: ProcessPoolExecutor) -> dict:
 
             def run(seed, n_runs=n_runs, run_config=run_config, callback=callback):
                 seeds = list(range(seed, seed + n_runs))
-                tabq.engine.train_runs(
+                tabq.train_runs(
                     compiled_env, run_config, seeds=seeds, callback=callback, progress=False
                 )
 
@@ -261,7 +261,7 @@ def no_test(q_tables: np.ndarray) -> np.ndarray:
 
 def train_compiled(env_config, config, seed: int) -> None:
     """One compiled run, as a worker process runs it."""
-    tabq.engine.train_runs(env_config, config, seeds=[seed], progress=False)
+    tabq.train_runs(env_config, config, seeds=[seed], progress=False)
 
 
 def measure(env_name: str, n_steps: int, n_repeats: int) -> dict[str, list[float]]:

@@ -54,24 +54,22 @@ def frozenlake(seed: int, engine: str) -> float:
             preset.env.make(), preset.learning, seed=seed, callback=check, progress=False
         )
     else:
-        tabq.engine.train_runs(
-            preset.env, preset.learning, seeds=[seed], callback=check, progress=False
-        )
+        tabq.train_runs(preset.env, preset.learning, seeds=[seed], callback=check, progress=False)
     return check.seconds_to(0.85)
 
 
 def pendulum(seed: int) -> float:
     preset = tabq.get_preset("pendulum")
     learning = dataclasses.replace(preset.learning, callback_freq=1_000_000)
-    check = TimedCheck(tabq.engine.EpisodeTest(preset.env, n_episodes=100, seeds=[tabq.TEST_SEED]))
-    tabq.engine.train_runs(preset.env, learning, seeds=[seed], callback=check, progress=False)
+    check = TimedCheck(tabq.EpisodeTest(preset.env, n_episodes=100, seeds=[tabq.TEST_SEED]))
+    tabq.train_runs(preset.env, learning, seeds=[seed], callback=check, progress=False)
     return check.seconds_to(-200.0)
 
 
 def ten_frozenlake8x8_runs() -> None:
     preset = tabq.get_preset("frozenlake8x8")
     started = time.perf_counter()
-    result = tabq.train_runs(preset, seeds=list(range(10)), progress=False)
+    result = tabq.train_preset_runs(preset, seeds=list(range(10)), progress=False)
     seconds = time.perf_counter() - started
     success = tabq.exact_greedy_return(tabq.tabular_model(preset.env.make()), result.best_q_tables)
     print(

@@ -28,6 +28,8 @@ _EXPORTS = {  # each public name, and the module that defines it
     "expected_sarsa_value": "tabq.learner",
     "double_q_value": "tabq.learner",
     "RunsResult": "tabq.engine",
+    "train_runs": "tabq.engine",
+    "EpisodeTest": "tabq.engine",
     # envs and wrappers
     "EnvConfig": "tabq.envs",
     "MAXIMIZATION_BIAS_ID": "tabq.toy_envs",
@@ -60,20 +62,20 @@ _EXPORTS = {  # each public name, and the module that defines it
     "get_preset": "tabq.presets",
     "held_out_returns": "tabq.engine",
     "train_preset": "tabq.presets",
-    "train_runs": "tabq.presets",
+    "train_preset_runs": "tabq.presets",
     "Run": "tabq.runs",
     "load_run": "tabq.runs",
     "save_run": "tabq.runs",
     "record_gif": "tabq.recording",
 }
 
-__all__ = ["engine", "exercises", "plots", *_EXPORTS]
+__all__ = ["exercises", "plots", *_EXPORTS]
 
 
 def __getattr__(name: str):
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name]), name)
-    elif name in ("engine", "exercises", "plots"):
+    elif name in ("exercises", "plots"):
         value = importlib.import_module(f"tabq.{name}")
     elif name == "__version__":
         value = importlib.import_module("importlib.metadata").version("tabq")

@@ -6,7 +6,7 @@ training. Picking the best of many noisy tests is optimistic: the kept Q-table's
 overstates what it does on fresh episodes. The tests here make that choice explicit:
 
 - :class:`BlogTest`: the blog's protocol, done right (it counts only finished episodes);
-- :class:`tabq.engine.EpisodeTest`: the mean greedy return over a fixed number of whole
+- :class:`tabq.EpisodeTest`: the mean greedy return over a fixed number of whole
   episodes, compiled;
 - :class:`ExactTest`: the exact expected return from the env's transition table (no noise).
 """

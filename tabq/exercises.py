@@ -429,11 +429,11 @@ def check_quarter_budget(
     my_means, preset, seeds, n_steps: int, n_episodes: int, full_means=None
 ) -> bool:
     """Compare a learner's per-seed mean returns of ``preset`` trained ``n_steps`` steps on
-    each of ``seeds`` (``tabq.train_runs``) and measured on ``n_episodes`` fresh episodes
+    each of ``seeds`` (``tabq.train_preset_runs``) and measured on ``n_episodes`` fresh episodes
     (``tabq.held_out_returns``) with the same computation, within 0.05 (one decimal, rounded).
     With ``full_means`` (the full budget's, per seed), the line says what the rest buys."""
     from tabq import engine
-    from tabq.presets import train_runs
+    from tabq.presets import train_preset_runs
 
     seeds = list(seeds)
     try:
@@ -442,7 +442,7 @@ def check_quarter_budget(
         return _report(False, f"give one mean return a seed, got {my_means!r}")
     if given.shape != (len(seeds),):
         return _report(False, f"give one mean a seed, {len(seeds)} in all, got {given.size}")
-    result = train_runs(preset, seeds, n_steps=n_steps, progress=False)
+    result = train_preset_runs(preset, seeds, n_steps=n_steps, progress=False)
     expected = engine.held_out_returns(preset.env, result.q_tables, n_episodes).mean(axis=1)
     wrong = np.flatnonzero(~(np.abs(given - expected) <= 0.05))
     if wrong.size:
@@ -539,15 +539,15 @@ def check_bootstrap_ci(my_interval, scores, n_resamples: int = 10_000) -> bool:
 
 
 def _final_scores(preset, seeds, **changes) -> np.ndarray:
-    from tabq.presets import train_runs
+    from tabq.presets import train_preset_runs
 
-    return train_runs(preset, list(seeds), progress=False, **changes).test_scores[-1]
+    return train_preset_runs(preset, list(seeds), progress=False, **changes).test_scores[-1]
 
 
 def check_constant_epsilon_ties(my_means, preset, seeds, epsilon: float = 0.1) -> bool:
     """Compare a learner's ``(random ties, np.argmax)`` mean final test scores of ``preset``
-    over ``seeds`` with epsilon held at ``epsilon`` with the same training (``tabq.train_runs``
-    with ``random_ties`` True, then False), within 5e-4."""
+    over ``seeds`` with epsilon held at ``epsilon`` with the same training
+    (``tabq.train_preset_runs`` with ``random_ties`` True, then False), within 5e-4."""
     try:
         given = [float(x) for x in my_means]
     except (TypeError, ValueError):
@@ -574,7 +574,7 @@ def check_constant_epsilon_ties(my_means, preset, seeds, epsilon: float = 0.1) -
 
 
 def check_final_score(my_mean, preset, seeds, **changes) -> bool:
-    """Compare a learner's mean final test score of ``tabq.train_runs(preset, seeds,
+    """Compare a learner's mean final test score of ``tabq.train_preset_runs(preset, seeds,
     **changes)`` over ``seeds`` with the same training, within 5e-4."""
     value = _number(my_mean)
     if value is None:
@@ -627,7 +627,7 @@ def check_decaying_epsilon_cliff(
     my_counts, env_config, learning, model, seeds, optimum: float = -13.0
 ) -> bool:
     """Compare a learner's ``(on the edge, lost)``: how many of the final greedy policies of
-    ``tabq.engine.train_runs(env_config, learning, seeds)`` return ``optimum`` exactly, and
+    ``tabq.train_runs(env_config, learning, seeds)`` return ``optimum`` exactly, and
     how many at most -1,000 (the step limit's penalty: lost), with the same count."""
     from tabq import engine
 
@@ -652,15 +652,15 @@ def check_decaying_epsilon_cliff(
 
 def check_kept_and_final(my_means, preset, seeds, model, **changes) -> bool:
     """Compare a learner's ``(kept, final)``: the mean exact greedy return over ``seeds`` of
-    the best checkpoints and of the final tables of ``tabq.train_runs(preset, seeds,
+    the best checkpoints and of the final tables of ``tabq.train_preset_runs(preset, seeds,
     **changes)``, with the same training, within 5e-4."""
-    from tabq.presets import train_runs
+    from tabq.presets import train_preset_runs
 
     given = _pair(my_means)
     if given is None:
         return _report(False, f"give the pair of means (kept, final), got {my_means!r}")
     seeds = list(seeds)
-    runs = train_runs(preset, seeds, progress=False, **changes)
+    runs = train_preset_runs(preset, seeds, progress=False, **changes)
     kept = exact_greedy_return(model, runs.best_q_tables)
     final = exact_greedy_return(model, runs.q_tables)
     for name, value, right in zip(("kept", "final"), given, (kept.mean(), final.mean()),

@@ -644,7 +644,7 @@ def _train_steps_for(rule, kind):
         stepped in their arrays, 33.1 ns held as values). It allocates nothing and counts no
         references (``_nrt=False``: numba's reference counts are atomic operations: they took
         3.5 times the step itself), and it holds no lock (``nogil``), so that threads run
-        blocks of runs on the cores at once (:func:`tabq.engine.train_runs`); each run's rows
+        blocks of runs on the cores at once (:func:`tabq.train_runs`); each run's rows
         end in a cache line of their own.
         """
         _ = linked_source  # read, so that the closure holds it (see _LINKED_SOURCE)

@@ -24,7 +24,7 @@ __all__ = [
     "PRESETS",
     "get_preset",
     "train_preset",
-    "train_runs",
+    "train_preset_runs",
     "with_learning",
 ]
 
@@ -220,14 +220,14 @@ def train_preset(
     _check_preset(preset)
     seed = check_int("seed", seed, 0)
     if preset.engine == "compiled":
-        return train_runs(preset, [seed], n_steps, progress).run(0)
+        return train_preset_runs(preset, [seed], n_steps, progress).run(0)
     test = _single(make_test(preset.test, preset.env, [seed]))
     return q_learning(
         preset.env.make(), _learning(preset, n_steps), seed=seed, callback=test, progress=progress
     )
 
 
-def train_runs(
+def train_preset_runs(
     preset: Preset,
     seeds: list[int],
     n_steps: int | None = None,

@@ -156,8 +156,8 @@ def valid_calls(tmp_path):
             tabq.train_preset,
             dict(preset=preset, seed=0, n_steps=100, progress=False),
         ),
-        "train_runs": (
-            tabq.train_runs,
+        "train_preset_runs": (
+            tabq.train_preset_runs,
             dict(preset=preset, seeds=[0], n_steps=100, progress=False),
         ),
         "load_run": (tabq.load_run, dict(path=run_file)),
@@ -169,15 +169,15 @@ def valid_calls(tmp_path):
                 best_test_score=0.5,
             ),
         ),
-        "engine.train_runs": (
-            engine.train_runs,
+        "train_runs": (
+            tabq.train_runs,
             dict(
                 env_config=preset.env, config=tabq.QLearningConfig(n_steps=100), seeds=[0],
                 n_envs=2, callback=None, progress=False,
             ),
         ),
-        "engine.EpisodeTest": (
-            engine.EpisodeTest,
+        "EpisodeTest": (
+            tabq.EpisodeTest,
             dict(env_config=preset.env, n_episodes=3, seeds=[0]),
         ),
         "engine.BlogTestRuns": (

@@ -26,7 +26,7 @@ from tabq.planning import (
 )
 from tabq.plots import plot_cliffwalking_paths, plot_frozenlake_policy
 from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
-from tabq.presets import get_preset, train_preset, train_runs
+from tabq.presets import get_preset, train_preset, train_preset_runs
 from tabq.recording import record_frames
 from tabq.runs import Run, load_run, save_run
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
@@ -136,7 +136,7 @@ class StatesFromOne(gym.ObservationWrapper):
             "1,000,000 episodes",
         ),
         (
-            lambda: train_runs(
+            lambda: train_preset_runs(
                 dataclasses.replace(get_preset("frozenlake"), test=CheckpointTest("episodes")),
                 range(10_001),
                 progress=False,
@@ -185,22 +185,22 @@ class StatesFromOne(gym.ObservationWrapper):
             r"env must be a gymnasium.Env \(gymnasium.make\(...\)\), got str 'FrozenLake-v1'",
         ),
         (
-            lambda: train_runs(get_preset("frozenlake"), 5, progress=False),
+            lambda: train_preset_runs(get_preset("frozenlake"), 5, progress=False),
             TypeError,
             "seeds must be a sequence of integers, got int 5",
         ),
         (
-            lambda: train_runs(get_preset("frozenlake"), "01", progress=False),
+            lambda: train_preset_runs(get_preset("frozenlake"), "01", progress=False),
             TypeError,
             "seeds must be a sequence of integers, got str '01'",
         ),
         (
-            lambda: train_runs(get_preset("frozenlake"), [], progress=False),
+            lambda: train_preset_runs(get_preset("frozenlake"), [], progress=False),
             ValueError,
             "seeds must hold at least one seed, got none",
         ),
         (
-            lambda: train_runs(
+            lambda: train_preset_runs(
                 get_preset("frozenlake"), range(100_001), n_steps=10, progress=False
             ),
             ValueError,
@@ -230,7 +230,7 @@ class StatesFromOne(gym.ObservationWrapper):
             r"\(10,000,000\); train fewer seeds per call",
         ),
         (
-            lambda: train_runs("frozenlake", [0], progress=False),
+            lambda: train_preset_runs("frozenlake", [0], progress=False),
             TypeError,
             r"preset must be a tabq.Preset \(tabq.get_preset\('frozenlake'\) gives one\), got str",
         ),
@@ -240,7 +240,7 @@ class StatesFromOne(gym.ObservationWrapper):
             "seed must be an integer, got str '0'",
         ),
         (
-            lambda: train_runs(get_preset("frozenlake"), [0], progress=False, alhpa=0.2),
+            lambda: train_preset_runs(get_preset("frozenlake"), [0], progress=False, alhpa=0.2),
             ValueError,
             r"the learning config has unknown fields \['alhpa'\]; it takes alpha, gamma",
         ),
@@ -543,7 +543,7 @@ class StatesFromOne(gym.ObservationWrapper):
             "progress must be true or false, got NoneType None",
         ),
         (
-            lambda: train_runs(get_preset("frozenlake"), [0], progress="no"),
+            lambda: train_preset_runs(get_preset("frozenlake"), [0], progress="no"),
             TypeError,
             "progress must be true or false, got str 'no'",
         ),

@@ -43,7 +43,7 @@ from tabq.pcg64 import (
 from tabq.planning import exact_greedy_return, tabular_model
 from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
 from tabq.presets import get_preset, train_preset, with_learning
-from tabq.presets import train_runs as train_runs_of_preset
+from tabq.presets import train_preset_runs as train_runs_of_preset
 from tabq.seeding import agent_generator, env_generators
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import angle_features, bin_indices
@@ -648,7 +648,7 @@ def test_no_seeds_are_refused():
 
 
 def test_the_frozenlake8x8_preset_reaches_085_on_five_seeds_at_once():
-    from tabq.presets import train_runs as train_preset_runs
+    from tabq.presets import train_preset_runs
 
     preset = get_preset("frozenlake8x8")
     result = train_preset_runs(preset, seeds=list(range(5)), progress=False)
@@ -706,7 +706,7 @@ import json
 import tabq
 
 env, config = tabq.EnvConfig("FrozenLake-v1"), tabq.QLearningConfig(n_steps=3_000)
-table = tabq.engine.train_runs(env, config, seeds=[0], progress=False).q_tables[0].tolist()
+table = tabq.train_runs(env, config, seeds=[0], progress=False).q_tables[0].tolist()
 print(json.dumps({"package": tabq.__file__, "table": table}))
 """
 

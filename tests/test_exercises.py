@@ -485,7 +485,7 @@ QUARTER_STEPS, QUARTER_EPISODES = 20_000, 50
 @functools.cache
 def _quarter_means_cached(seeds, n_steps):
     preset = tabq.get_preset("pendulum")
-    runs = tabq.train_runs(preset, list(seeds), n_steps=n_steps, progress=False)
+    runs = tabq.train_preset_runs(preset, list(seeds), n_steps=n_steps, progress=False)
     return tabq.held_out_returns(preset.env, runs.q_tables, QUARTER_EPISODES).mean(axis=1)
 
 
@@ -559,7 +559,7 @@ def swing_tables():
     """Five tables trained 300,000 steps (most rise above the pivot, few end upright), the
     hanging starts, and each table's rates from them."""
     preset = tabq.get_preset("pendulum")
-    runs = tabq.train_runs(preset, list(range(5)), n_steps=300_000, progress=False)
+    runs = tabq.train_preset_runs(preset, list(range(5)), n_steps=300_000, progress=False)
     seeds = _hanging_seeds()
     rates = [_rates(preset.env, table, seeds) for table in runs.q_tables]
     return preset.env, runs.q_tables, seeds, rates
@@ -643,7 +643,7 @@ FROZEN = tabq.get_preset("frozenlake")
 
 def _means_of(seeds, epsilon=0.1, **changes):
     return tuple(
-        float(tabq.train_runs(FROZEN, list(seeds), progress=False, random_ties=ties,
+        float(tabq.train_preset_runs(FROZEN, list(seeds), progress=False, random_ties=ties,
                               epsilon=epsilon, **changes).test_scores[-1].mean())
         for ties in (True, False)
     )  # fmt: skip
@@ -671,7 +671,7 @@ def test_check_constant_epsilon_ties_accepts_on_5_seed_sets(capsys):
 
 
 def _final(seeds, **changes):
-    runs = tabq.train_runs(FROZEN, list(seeds), progress=False, **changes)
+    runs = tabq.train_preset_runs(FROZEN, list(seeds), progress=False, **changes)
     return float(runs.test_scores[-1].mean())
 
 
@@ -748,7 +748,7 @@ def _cliff_learning(rule="sarsa", epsilon=0.1, n_steps=5_000):
 
 
 def _edge_counts(learning, seeds):
-    runs = tabq.engine.train_runs(CLIFF.env, learning, seeds=list(seeds), progress=False)
+    runs = tabq.train_runs(CLIFF.env, learning, seeds=list(seeds), progress=False)
     returns = tabq.exact_greedy_return(CLIFF_MODEL, runs.q_tables)
     return int(np.sum(returns == -13)), int(np.sum(returns <= -1_000))
 
@@ -801,7 +801,7 @@ def _kept_final(seeds, **changes):
 
 @functools.cache
 def _kept_final_cached(seeds, changes):
-    runs = tabq.train_runs(TAXI, list(seeds), progress=False, **dict(changes))
+    runs = tabq.train_preset_runs(TAXI, list(seeds), progress=False, **dict(changes))
     return (
         float(tabq.exact_greedy_return(TAXI_MODEL, runs.best_q_tables).mean()),
         float(tabq.exact_greedy_return(TAXI_MODEL, runs.q_tables).mean()),

@@ -16,7 +16,7 @@ from tabq.planning import (
     time_bucket_greedy_return,
 )
 from tabq.policy import ExponentialDecay, LinearDecay
-from tabq.presets import PRESETS, get_preset, train_preset, train_runs, with_learning
+from tabq.presets import PRESETS, get_preset, train_preset, train_preset_runs, with_learning
 from tabq.wrappers import gaussian_kernel_torques
 
 
@@ -202,7 +202,7 @@ def test_cliffwalking_q_learning_learns_the_edge_and_sarsa_a_safer_path(seed):
     preset = get_preset("cliffwalking")
     model = tabular_model(preset.env.make())
     q_learning = train_preset(preset, seed=seed, progress=False)
-    sarsa = train_runs(preset, [seed], progress=False, update_rule="sarsa").run(0)
+    sarsa = train_preset_runs(preset, [seed], progress=False, update_rule="sarsa").run(0)
     assert exact_greedy_return(model, q_learning.best_q_table) == optimal_return(model) == -13
     assert -17 <= exact_greedy_return(model, sarsa.best_q_table) < -13
 
@@ -221,7 +221,7 @@ def test_double_q_learning_never_goes_left_more_than_at_its_start_where_q_learni
     preset = get_preset("maximization-bias")
     left = {}
     for rule in ("q-learning", "double-q"):
-        result = train_runs(preset, range(2_000), progress=False, update_rule=rule)
+        result = train_preset_runs(preset, range(2_000), progress=False, update_rule=rule)
         lengths = np.array([run_lengths[:300] for run_lengths in result.episode_lengths])
         left[rule] = np.mean(lengths == 2, axis=0)
     assert left["q-learning"][:20].max() > 0.6
