@@ -67,6 +67,11 @@ _EXPORTS = {  # each public name, and the module that defines it
     "load_run": "tabq.runs",
     "save_run": "tabq.runs",
     "record_gif": "tabq.recording",
+    # ablations: one thing changed at a time, compared seed by seed
+    "Ablation": "tabq.ablations",
+    "Estimate": "tabq.ablations",
+    "mean_interval": "tabq.ablations",
+    "paired_difference": "tabq.ablations",
 }
 
 __all__ = ["exercises", "plots", *_EXPORTS]

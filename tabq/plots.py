@@ -16,6 +16,7 @@ __all__ = [
     "plot_epsilon_schedule",
     "plot_frozenlake_policy",
     "plot_gaussian_kernel",
+    "plot_interval",
     "plot_learning_curve",
     "plot_pendulum_map",
     "plot_torque_set",
@@ -338,4 +339,31 @@ def plot_band(
     ax = _axes(ax)
     (line,) = ax.plot(x, values.mean(axis=0), label=label, **plot_kwargs)
     ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, lw=0)
+    return ax
+
+
+def plot_interval(
+    x: float,
+    values: np.ndarray,
+    ax: plt.Axes | None = None,
+    label: str | None = None,
+    confidence: float = 0.95,
+    **plot_kwargs,
+) -> plt.Axes:
+    """One point: the mean over seeds of ``values`` at position ``x``, with its bootstrap
+    confidence interval as an error bar (:func:`tabq.evaluation.bootstrap_ci`), for a
+    configuration that is not one of a band's values of x.
+
+    Args:
+        x: the position on the x axis.
+        values: one number per seed, shape (n_seeds,).
+        confidence: of the error bar.
+    """
+    values = _series("values", values)
+    x = check_real("x", x)
+    low, high = bootstrap_ci(values, confidence)
+    mean = values.mean()
+    ax = _axes(ax)
+    plot_kwargs = {"fmt": "o", "capsize": 5, **plot_kwargs}  # matplotlib's errorbar keywords
+    ax.errorbar([x], [mean], yerr=[[mean - low], [high - mean]], label=label, **plot_kwargs)
     return ax

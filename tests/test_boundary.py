@@ -40,6 +40,7 @@ NOT_SWEPT = {
     "td_update": "every step's arithmetic; QLearningConfig checks its inputs once",
     "expected_sarsa_value": "every step's arithmetic; QLearningConfig checks its inputs once",
     "double_q_value": "every step's arithmetic; QLearningConfig checks its inputs once",
+    "Estimate": "a result tabq builds and returns",
 }
 
 
@@ -186,6 +187,16 @@ def valid_calls(tmp_path):
         ),
         "engine.env_model": (engine.env_model, dict(env_config=preset.env)),
         "engine.steps_env": (engine.steps_env, dict(env_config=preset.env)),
+        "Ablation": (tabq.Ablation, dict(preset=preset, seeds=[0, 1], n_episodes=None)),
+        "mean_interval": (tabq.mean_interval, dict(values=np.arange(4.0), confidence=0.9)),
+        "paired_difference": (
+            tabq.paired_difference,
+            dict(scores_a=np.arange(4.0), scores_b=np.zeros(4), confidence=0.9),
+        ),
+        "plots.plot_interval": (
+            plots.plot_interval,
+            dict(x=1.0, values=np.arange(4.0), ax=None, label="a", confidence=0.9),
+        ),
         "plots.plot_band": (
             plots.plot_band,
             dict(x=np.arange(3), values=np.zeros((4, 3)), ax=None, label="a", confidence=0.9),
