@@ -39,13 +39,13 @@ import gymnasium as gym
 import numpy as np
 
 from tabq import __version__  # (tabq itself imports nothing until a name is used)
+from tabq.bounds import MAX_EVALUATION_EPISODES, MAX_STEPS
 from tabq.checks import printable
-from tabq.config import MAX_STEPS, UPDATE_RULES
+from tabq.config import UPDATE_RULES
 from tabq.engine import held_out_returns, steps_env
 from tabq.envs import EnvConfig
 from tabq.evaluation import (
     EVALUATION_SEED,
-    MAX_EVALUATION_EPISODES,
     ExactTest,
     greedy_returns,
     success_rate,

@@ -22,12 +22,15 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
+from tabq.bounds import MAX_SEEDS, MAX_TABLE_ENTRIES
+
 __all__ = [
     "check_bool",
     "check_callback",
     "check_choice",
     "check_discrete_env",
     "check_fields",
+    "check_instance",
     "check_int",
     "check_q_table",
     "check_real",
@@ -83,11 +86,6 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
             expected = f"in [{low}, {high}]"
         raise ValueError(f"{name} must be an integer {expected}, got {_show_int(value)}")
     return value
-
-
-MAX_SEEDS = 100_000
-"""The most seeds (runs) one call takes: ten times the 10,000 runs of Sutton and Barto's
-Figure 6.5, which notebook 06 trains in one call."""
 
 
 def check_seeds(seeds) -> list[int]:
@@ -176,10 +174,6 @@ def check_scores(scores, n_runs: int | None = None) -> np.ndarray:
     return array.astype(float)
 
 
-MAX_TABLE_ENTRIES = 10_000_000
-"""The largest Q-table, n_states * n_actions entries (80 MB of float64)."""
-
-
 def check_table_entries(n_entries: int) -> None:
     """Refuse, before it is allocated, a Q-table of more than :data:`MAX_TABLE_ENTRIES`.
 
@@ -235,15 +229,44 @@ def check_callback(callback) -> None:
         raise TypeError(f"callback must be callable or None, got {_describe(callback)}")
 
 
+def _class_name(cls: type) -> str:
+    """How a user reaches ``cls``: ``tabq.Preset`` for a name tabq exports, else its module's
+    path (``tabq.planning.TabularModel``), or its package's for another package's class
+    (``gymnasium.Env``, defined in ``gymnasium.core``)."""
+    import tabq  # the package's face only: it imports its modules when a name is first used
+
+    package, *_ = cls.__module__.split(".")
+    if package != "tabq" or cls.__qualname__ in tabq.__all__:
+        return f"{package}.{cls.__qualname__}"
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
+def check_instance(name: str, value, cls: type, hint: str = ""):
+    """``value`` checked to be an instance of ``cls``; ``hint`` says how to make one.
+
+    >>> check_instance("config", {"alpha": 0.1}, dict) == {"alpha": 0.1}
+    True
+    >>> check_instance("env", "FrozenLake-v1", gym.Env, "gymnasium.make(...) gives one")
+    Traceback (most recent call last):
+    ...
+    TypeError: env must be a gymnasium.Env (gymnasium.make(...) gives one), got str 'FrozenLake-v1'
+
+    Raises:
+        TypeError: if it is not one, naming the class, the hint and what came.
+    """
+    if not isinstance(value, cls):
+        shown_hint = f" ({hint})" if hint else ""
+        raise TypeError(f"{name} must be a {_class_name(cls)}{shown_hint}, got {_describe(value)}")
+    return value
+
+
 def check_env(env) -> gym.Env:
     """Check that ``env`` is a gymnasium env.
 
     Raises:
         TypeError: if it is not.
     """
-    if not isinstance(env, gym.Env):
-        raise TypeError(f"env must be a gymnasium.Env (gymnasium.make(...)), got {_describe(env)}")
-    return env
+    return check_instance("env", env, gym.Env, "gymnasium.make(...) gives one")
 
 
 def check_discrete_env(env: gym.Env) -> tuple[int, int]:

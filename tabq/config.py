@@ -2,8 +2,8 @@
 
 Each is a frozen dataclass that checks its fields when it is made, and round-trips through
 JSON: ``Preset.from_dict(preset.to_dict()) == preset``. An epsilon schedule is stored with
-its kind (``{"kind": "exponential", ...}``), never guessed from which keys are present; so is
-a scheduled alpha.
+its kind (``{"kind": "exponential", ...}``, :func:`tabq.policy.rate_to_dict`), never guessed
+from which keys are present; so is a scheduled alpha.
 """
 
 from __future__ import annotations
@@ -11,15 +11,20 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from tabq.checks import check_bool, check_choice, check_fields, check_int, check_real
+from tabq.bounds import MAX_ENVS, MAX_STEPS, MAX_TEST_LENGTH
+from tabq.checks import (
+    check_bool,
+    check_choice,
+    check_fields,
+    check_instance,
+    check_int,
+    check_real,
+)
 from tabq.envs import EnvConfig
-from tabq.evaluation import MAX_TEST_LENGTH
-from tabq.policy import ExponentialDecay, LinearDecay
-from tabq.seeding import MAX_ENVS
+from tabq.policy import SCHEDULES, ExponentialDecay, Schedule, rate_from_dict, rate_to_dict
 
 __all__ = [
     "ENGINES",
-    "MAX_ENVS",
     "TEST_KINDS",
     "UPDATE_RULES",
     "CheckpointTest",
@@ -27,10 +32,6 @@ __all__ = [
     "QLearningConfig",
 ]
 
-MAX_STEPS = 10**12
-"""The largest step budget accepted (about a day at 10M steps/s)."""
-SCHEDULES = {"exponential": ExponentialDecay, "linear": LinearDecay}
-"""Schedules (of epsilon, or of alpha) by the kind a config file names."""
 UPDATE_RULES = {
     "q-learning": "Q-learning",
     "sarsa": "SARSA",
@@ -44,7 +45,7 @@ UPDATE_RULES = {
 class QLearningConfig:
     """The hyperparameters of tabular Q-learning. Defaults are the blog's FrozenLake run."""
 
-    alpha: float | ExponentialDecay | LinearDecay = 0.1
+    alpha: float | Schedule = 0.1
     """learning rate, in (0, 1]; or a schedule of it, ``alpha(t)`` at step t (the schedules of
     epsilon, with a floor above 0): a step size that decays averages out the noise of the
     targets that a constant one keeps."""
@@ -52,7 +53,7 @@ class QLearningConfig:
     """discount factor, in [0, 1]."""
     n_steps: int = 100_000
     """environment steps to train for (all episodes together)."""
-    epsilon: float | ExponentialDecay | LinearDecay = field(default_factory=ExponentialDecay)
+    epsilon: float | Schedule = field(default_factory=ExponentialDecay)
     """exploration rate, in [0, 1], at every step (0.1, as in Sutton and Barto's chapter 6);
     or a schedule of it, ``epsilon(t)`` at step t."""
     random_ties: bool = True
@@ -96,39 +97,26 @@ class QLearningConfig:
 
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)
-        for name in ("alpha", "epsilon"):
-            schedule = getattr(self, name)
-            kinds = [kind for kind, cls in SCHEDULES.items() if isinstance(schedule, cls)]
-            if kinds:
-                data[name] = {"kind": kinds[0], **dataclasses.asdict(schedule)}
-        return data
+        return {**data, "alpha": rate_to_dict(self.alpha), "epsilon": rate_to_dict(self.epsilon)}
 
     @classmethod
     def from_dict(cls, data) -> QLearningConfig:
         data = dict(check_fields(cls, data, "learning"))
         for name in ("alpha", "epsilon"):
-            if isinstance(data.get(name), dict):
-                data[name] = _schedule_from_dict(name, data[name])
+            if name in data:
+                data[name] = rate_from_dict(name, data[name])
         return cls(**data)
 
 
-def _checked_rate(name: str, rate, low_open: bool) -> float | ExponentialDecay | LinearDecay:
+def _checked_rate(name: str, rate, low_open: bool) -> float | Schedule:
     """``rate`` (alpha's or epsilon's) checked: a number in [0, 1] (``(0, 1]`` if
     ``low_open``), returned as a float, or a schedule whose floor lies there."""
-    if isinstance(rate, (ExponentialDecay, LinearDecay)):
+    if isinstance(rate, Schedule):
         check_real(f"{name} floor", rate.floor, 0.0, 1.0, low_open=low_open)
         return rate
-    expected = "a real number or a schedule (ExponentialDecay, LinearDecay)"
+    kinds = ", ".join(schedule.__name__ for schedule in SCHEDULES.values())
+    expected = f"a real number or a schedule ({kinds})"
     return check_real(name, rate, 0.0, 1.0, low_open=low_open, expected=expected)
-
-
-def _schedule_from_dict(name: str, data: dict) -> ExponentialDecay | LinearDecay:
-    """The schedule a config file stores for ``name``, as ``{"kind": ..., fields}``."""
-    schedule = dict(data)
-    if "kind" not in schedule:
-        raise ValueError(f"{name} needs a kind, one of {', '.join(SCHEDULES)}; it has none")
-    kind = check_choice(f"{name} kind", schedule.pop("kind"), tuple(SCHEDULES))
-    return SCHEDULES[kind](**check_fields(SCHEDULES[kind], schedule, kind))
 
 
 TEST_KINDS = ("exact", "episodes", "blog")
@@ -184,11 +172,7 @@ class Preset:
             ("learning", QLearningConfig),
             ("test", CheckpointTest),
         ):
-            value = getattr(self, name)
-            if not isinstance(value, cls):
-                raise TypeError(
-                    f"preset {name} must be a {cls.__name__}, got {type(value).__name__}"
-                )
+            check_instance(f"preset {name}", getattr(self, name), cls)
         check_choice("engine", self.engine, ENGINES)
         object.__setattr__(self, "n_envs", check_int("n_envs", self.n_envs, 1, MAX_ENVS))
         if self.engine == "scalar" and self.n_envs != 1:

@@ -20,36 +20,32 @@ import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
-from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 
+import gymnasium as gym
 import numba
 import numpy as np
 from tqdm.auto import tqdm
 
 from tabq import kernels
+from tabq.bounds import MAX_ENVS, MAX_EVALUATION_EPISODES, MAX_EVALUATION_PLAYS, MAX_TEST_LENGTH
 from tabq.checks import (
     check_bool,
     check_callback,
     check_discrete_env,
+    check_instance,
     check_int,
     check_q_table,
     check_scores,
     check_seeds,
 )
-from tabq.config import MAX_ENVS, UPDATE_RULES, QLearningConfig
+from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.envs import EnvConfig
-from tabq.evaluation import (
-    EVALUATION_SEED,
-    MAX_EVALUATION_EPISODES,
-    MAX_EVALUATION_PLAYS,
-    MAX_TEST_LENGTH,
-    keep_best,
-)
-from tabq.learner import TrainResult
+from tabq.evaluation import EVALUATION_SEED, keep_best
 from tabq.pcg64 import generator_states, skip_factors
 from tabq.planning import transition_arrays
-from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.policy import compiled_rate
+from tabq.results import RunsResult
 from tabq.seeding import agent_generator, env_generators
 from tabq.toy_envs import action_counts, reward_noise
 from tabq.wrappers import DiscreteActions, DiscretizeBox, find_wrapper, time_limit
@@ -57,10 +53,11 @@ from tabq.wrappers import DiscreteActions, DiscretizeBox, find_wrapper, time_lim
 __all__ = [
     "BlogTestRuns",
     "EpisodeTest",
-    "RunsResult",
+    "PreparedEnv",
     "env_model",
     "held_out_returns",
     "steps_env",
+    "train_model_runs",
     "train_runs",
 ]
 
@@ -122,19 +119,41 @@ def on_threads(
             job.result()
 
 
-def _check_env_config(env_config) -> None:
-    if not isinstance(env_config, EnvConfig):
-        raise TypeError(
-            "the compiled engine takes an env recipe, tabq.EnvConfig (a preset's .env), "
-            f"got {type(env_config).__name__}"
-        )
+def _check_env_config(env_config) -> EnvConfig:
+    return check_instance("env_config", env_config, EnvConfig, "a preset's .env is one")
 
 
 def steps_env(env_config: EnvConfig) -> bool:
     """Whether the compiled engine steps the env ``env_config`` builds: every env tabq
     supports, but a Taxi with a fickle passenger (its extra random draws are not compiled)."""
-    _check_env_config(env_config)
+    return _steps(_check_env_config(env_config))
+
+
+def _steps(env_config: EnvConfig) -> bool:
     return not env_config.kwargs.get("fickle_passenger", False)
+
+
+class PreparedEnv:
+    """An env recipe made once, for a training call and its periodic test: the gymnasium
+    env it builds, and the arrays the compiled loop steps, read off that env the first time
+    they are asked for.
+
+    Args:
+        env_config: the env and its wrappers.
+
+    Raises:
+        TypeError: if ``env_config`` is not an :class:`EnvConfig`.
+    """
+
+    def __init__(self, env_config: EnvConfig):
+        self.env_config = _check_env_config(env_config)
+        self.env: gym.Env = env_config.make()
+        """the env, built once: read, never stepped here (the exact test reads its ``P``)."""
+
+    @cached_property
+    def model(self) -> kernels.TableModel | kernels.PendulumModel:
+        """The arrays the compiled loop steps (:func:`env_model`)."""
+        return _model_of(self.env_config, self.env)
 
 
 def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumModel:
@@ -146,13 +165,16 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
         ValueError: for a Taxi with a fickle passenger (its extra random draws are not
             compiled), or if numba's JIT is off (``NUMBA_DISABLE_JIT``).
     """
-    _check_env_config(env_config)
+    return PreparedEnv(env_config).model
+
+
+def _model_of(env_config: EnvConfig, env: gym.Env) -> kernels.TableModel | kernels.PendulumModel:
+    """:func:`env_model` of ``env``, the env ``env_config`` built."""
     if numba.config.DISABLE_JIT:  # the loop's 128-bit generator exists only compiled
         raise ValueError(
             "the compiled engine needs numba's JIT, and NUMBA_DISABLE_JIT is set: unset it, "
             "or train with tabq.q_learning on gymnasium's env"
         )
-    env = env_config.make()
     n_states, n_actions = check_discrete_env(env)
     common = {
         "n_states": n_states,
@@ -172,16 +194,16 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
             angle_features=env_config.angle_features,
             bins_low=bins.low,
             bins_high=bins.high,
-            bins_scale=bins._scale,
-            bins_last=bins._last.astype(np.int64),
-            bins_strides=bins._strides,
+            bins_scale=bins.scale,
+            bins_last=bins.last,
+            bins_strides=bins.strides,
             torque_costs=np.array([0.001 * (u**2) for u in clipped], dtype=np.float64),
             torque_accelerations=np.array(
                 [3.0 / (unwrapped.m * unwrapped.l**2) * u for u in clipped], dtype=np.float64
             ),
             two=2.0,
         )
-    if not steps_env(env_config):
+    if not _steps(env_config):
         raise ValueError("the compiled engine does not step Taxi's fickle passenger")
     arrays = transition_arrays(env)
     counts, noise = action_counts(env), reward_noise(env)  # None where the env has none
@@ -196,67 +218,6 @@ def env_model(env_config: EnvConfig) -> kernels.TableModel | kernels.PendulumMod
         n_valid_actions=np.full(n_states, n_actions, np.int64) if counts is None else counts,
         reward_noise=np.zeros(arrays.n_outcomes.shape) if noise is None else noise,
     )
-
-
-def _schedule_arguments(schedule: float | ExponentialDecay | LinearDecay) -> tuple:
-    """A schedule (epsilon's, or alpha's) as the compiled ``_scheduled`` takes it, ``(kind,
-    start, parameter, floor, floor_step)``, with the first step from which it returns its
-    floor (its ``steps_to_floor``). A constant ``x`` is its floor from step 0."""
-    if isinstance(schedule, float):
-        return 1, schedule, 1.0, schedule, 0
-    if isinstance(schedule, ExponentialDecay):
-        kind, parameter = 0, float(schedule.factor)
-    else:
-        kind, parameter = 1, float(schedule.n_steps)
-    try:
-        floor_step = schedule.steps_to_floor
-    except ValueError:  # it never reaches its floor
-        floor_step = np.iinfo(np.int64).max
-    return kind, float(schedule.start), parameter, float(schedule.floor), int(floor_step)
-
-
-@dataclass
-class RunsResult:
-    """What R runs produced; index ``[r]`` is run r."""
-
-    q_tables: np.ndarray
-    """the final Q-tables, shape (R, n_states, n_actions)."""
-    best_q_tables: np.ndarray
-    """per run, the Q-table that scored best in the periodic tests (the final if none ran)."""
-    best_scores: np.ndarray
-    """their test scores, shape (R,) (NaN if no test ran)."""
-    episode_returns: list[np.ndarray]
-    """per run, the undiscounted return of each finished training episode, by end step."""
-    episode_lengths: list[np.ndarray]
-    """per run, the length of each finished training episode."""
-    episode_end_steps: list[np.ndarray]
-    """per run, the run's environment step at which each episode ended."""
-    test_steps: np.ndarray
-    """the run's environment steps at which the callback ran, shape (T,)."""
-    test_scores: np.ndarray
-    """the scores it returned, shape (T, R)."""
-    double_q_tables: np.ndarray | None = None
-    """double-q's two final tables, shape (2, R, n_states, n_actions) (``q_tables`` is their
-    mean); None for the other rules."""
-
-    def run(self, index: int) -> TrainResult:
-        """Run ``index`` alone, as the scalar loop's :class:`~tabq.learner.TrainResult`.
-
-        Raises:
-            TypeError, ValueError: if ``index`` is not an integer that names a run.
-        """
-        n_runs = len(self.q_tables)
-        if not -n_runs <= check_int("index", index) < n_runs:
-            raise ValueError(f"this result holds runs 0 to {n_runs - 1}, got run {index}")
-        return TrainResult(
-            q_table=self.q_tables[index],
-            best_q_table=self.best_q_tables[index],
-            best_score=float(self.best_scores[index]),
-            episode_returns=self.episode_returns[index],
-            episode_lengths=self.episode_lengths[index],
-            test_steps=self.test_steps,
-            test_scores=self.test_scores[:, index],
-        )
 
 
 def _check_call_size(n_runs: int, n_envs: int, table_shape: tuple[int, int]) -> None:
@@ -300,13 +261,30 @@ def train_runs(
         TypeError, ValueError: for a bad argument, or a call whose runs together hold more
             than :data:`MAX_CALL_ENTRIES` table entries or :data:`MAX_CALL_ENVS` envs.
     """
-    if not isinstance(config, QLearningConfig):
-        raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
+    check_instance("config", config, QLearningConfig)
     seeds = check_seeds(seeds)
     n_envs = check_int("n_envs", n_envs, 1, MAX_ENVS)
     check_callback(callback)
     check_bool("progress", progress)
-    model = env_model(env_config)
+    return train_model_runs(env_model(env_config), config, seeds, n_envs, callback, progress)
+
+
+def train_model_runs(
+    model: kernels.TableModel | kernels.PendulumModel,
+    config: QLearningConfig,
+    seeds: list[int],
+    n_envs: int,
+    callback: Callable[[np.ndarray], np.ndarray] | None,
+    progress: bool,
+) -> RunsResult:
+    """:func:`train_runs` on an env model already built (:class:`PreparedEnv`), its
+    arguments already checked (by :func:`train_runs`, or :func:`tabq.train_preset_runs`):
+    the loop itself, on plain data.
+
+    Raises:
+        ValueError: for a call whose runs together hold more than :data:`MAX_CALL_ENTRIES`
+            table entries or :data:`MAX_CALL_ENVS` envs (before anything is allocated).
+    """
     n_runs, n_steps = len(seeds), config.n_steps
 
     double_q = config.update_rule == "double-q"
@@ -339,7 +317,7 @@ def train_runs(
     for run, seed in enumerate(seeds):
         envs.rngs[run, :n_envs] = generator_states(env_generators(seed, n_envs))
 
-    alpha, epsilon = _schedule_arguments(config.alpha), _schedule_arguments(config.epsilon)
+    alpha, epsilon = compiled_rate(config.alpha), compiled_rate(config.epsilon)
     # the runs meet at each test; without one, only at the end (meeting every callback_freq
     # steps for nothing, two runs of FrozenLake8x8 made 37.3M steps/s, one 40.0M, as
     # callback_freq 10,000 then cut them into 0.25 ms segments, each a thread's start and join)
@@ -446,7 +424,7 @@ def held_out_returns(
 
     Raises:
         TypeError, ValueError: for tables that do not fit the env, or more than
-            :data:`tabq.evaluation.MAX_EVALUATION_PLAYS` (table, episode) pairs.
+            :data:`tabq.bounds.MAX_EVALUATION_PLAYS` (table, episode) pairs.
     """
     seed = check_int("seed", seed, 0)
     return _held_out_returns(env_model(env_config), q_tables, n_episodes, seed)
@@ -524,10 +502,23 @@ class EpisodeTest:
     """
 
     def __init__(self, env_config: EnvConfig, n_episodes: int, seeds: Sequence[int]):
-        self.n_episodes = check_int("n_episodes", n_episodes, 1, MAX_TEST_LENGTH)
-        self._next_seeds = check_seeds(seeds)
-        _check_plays(len(self._next_seeds), self.n_episodes)  # before training, not at a test
-        self._model = env_model(env_config)
+        n_episodes = check_int("n_episodes", n_episodes, 1, MAX_TEST_LENGTH)
+        seeds = check_seeds(seeds)
+        _check_plays(len(seeds), n_episodes)  # before training, not at a test
+        self._start(env_model(env_config), n_episodes, seeds)
+
+    @classmethod
+    def on_model(cls, model, n_episodes: int, seeds: list[int]) -> EpisodeTest:
+        """The test on an env model already built (:class:`PreparedEnv`), its arguments
+        already checked (as :class:`tabq.CheckpointTest` and :func:`tabq.checks.check_seeds`
+        check them), but for the number of plays a test takes."""
+        _check_plays(len(seeds), n_episodes)
+        test = cls.__new__(cls)
+        test._start(model, n_episodes, seeds)
+        return test
+
+    def _start(self, model, n_episodes: int, seeds: list[int]) -> None:
+        self._model, self.n_episodes, self._next_seeds = model, n_episodes, seeds
 
     def __call__(self, q_tables: np.ndarray) -> np.ndarray:
         returns = _held_out_returns(self._model, q_tables, self.n_episodes, self._next_seeds)
@@ -549,9 +540,21 @@ class BlogTestRuns:
     """
 
     def __init__(self, env_config: EnvConfig, n_steps: int, seeds: Sequence[int]):
-        self.n_steps = check_int("n_steps", n_steps, 1, MAX_TEST_LENGTH)
+        n_steps = check_int("n_steps", n_steps, 1, MAX_TEST_LENGTH)
         seeds = check_seeds(seeds)
-        self._model = env_model(env_config)
+        self._start(env_model(env_config), n_steps, seeds)
+
+    @classmethod
+    def on_model(cls, model, n_steps: int, seeds: list[int]) -> BlogTestRuns:
+        """The test on an env model already built (:class:`PreparedEnv`), its arguments
+        already checked (as :class:`tabq.CheckpointTest` and :func:`tabq.checks.check_seeds`
+        check them)."""
+        test = cls.__new__(cls)
+        test._start(model, n_steps, seeds)
+        return test
+
+    def _start(self, model, n_steps: int, seeds: list[int]) -> None:
+        self.n_steps, self._model = n_steps, model
         n_runs, n_real = len(seeds), kernels.PENDULUM_STATE_SIZE
         # each run's test env, at [r, 0]: its generators and state
         self._env_rngs = per_run_rows(n_runs, (1, 4), np.uint64)

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 
 from tabq.checks import (
-    MAX_TABLE_ENTRIES,
     check_bool,
     check_choice,
     check_fields,
@@ -46,7 +45,6 @@ from tabq.wrappers import (
 __all__ = [
     "MAX_EPISODE_STEPS",
     "MAX_MAP_CELLS",
-    "MAX_TABLE_ENTRIES",
     "SUPPORTED_ENV_IDS",
     "EnvConfig",
 ]

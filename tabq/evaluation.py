@@ -16,6 +16,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from tabq.bounds import MAX_EVALUATION_EPISODES, MAX_TEST_LENGTH
 from tabq.checks import check_discrete_env, check_int, check_q_table, check_real, check_real_array
 from tabq.planning import exact_greedy_return, tabular_model, time_bucket_greedy_return
 from tabq.policy import greedy_action
@@ -25,8 +26,6 @@ from tabq.wrappers import TimeBuckets, check_time_limit, find_wrapper
 
 __all__ = [
     "EVALUATION_SEED",
-    "MAX_EVALUATION_EPISODES",
-    "MAX_TEST_LENGTH",
     "TEST_SEED",
     "bootstrap_ci",
     "BlogTest",
@@ -41,14 +40,6 @@ EVALUATION_SEED = 1_000_003
 """The default first seed of held-out evaluations: far from the small training seeds."""
 TEST_SEED = 2_000_003
 """Periodic tests during training of seed ``s`` use ``TEST_SEED + s``: apart from both."""
-MAX_EVALUATION_EPISODES = 1_000_000
-"""The most episodes one evaluation plays (their returns are held in memory)."""
-MAX_EVALUATION_PLAYS = 10_000_000
-"""The most (Q-table, episode) pairs one compiled evaluation plays: each holds two generator
-states and a return, 72 bytes, so 720 MB at most (10 tables of 1,000,000 episodes, or
-20,000 of 500)."""
-MAX_TEST_LENGTH = 1_000_000
-"""The longest periodic test: episodes for an episode test, steps for the blog's."""
 MAX_BOOTSTRAP_NUMBERS = 20_000_000
 """The most numbers one bootstrap holds, n_resamples x (n_seeds + the values of one seed): its
 resampled seeds and counts take 16 bytes each, 320 MB at most."""

@@ -54,6 +54,7 @@ from numba.extending import intrinsic
 from tabq import pcg64
 from tabq.compiling import cached_njit
 from tabq.pcg64 import as_generator, next_uniform, skip, skip_map, store_generator
+from tabq.policy import ExponentialDecay
 from tabq.toy_envs import standard_normal
 
 __all__ = [
@@ -496,16 +497,21 @@ def _pendulum_step(model, state_real, action, angle_features):
     return _pendulum_obs(model, state_real, angle_features), -costs, False
 
 
+_EXPONENTIAL = ExponentialDecay.code
+"""The compiled form's code of :class:`tabq.ExponentialDecay` (a constant to numba)."""
+
+
 @cached_njit(_nrt=False)
 def _scheduled(step, schedule):
-    """A schedule of :mod:`tabq.policy` (epsilon's, or alpha's) at ``step``, ``schedule =
-    (kind, start, parameter, floor, floor_step)``: kind 0 ExponentialDecay (parameter:
-    factor), kind 1 LinearDecay (parameter: n_steps), in the same floating-point operations;
+    """A rate of :mod:`tabq.policy` (epsilon's, or alpha's) at ``step``, in its compiled form
+    (:meth:`tabq.policy.Schedule.compiled`, :func:`tabq.policy.compiled_rate`): ``schedule =
+    (code, start, parameter, floor, floor_step)``, ExponentialDecay's code (parameter: factor)
+    or LinearDecay's (parameter: n_steps), in the same floating-point operations as theirs;
     from ``floor_step`` on (where the schedule has reached its floor) just the floor."""
-    kind, start, parameter, floor, floor_step = schedule
+    code, start, parameter, floor, floor_step = schedule
     if step >= floor_step:
         return floor
-    if kind == 0:
+    if code == _EXPONENTIAL:
         return max(floor, start * parameter ** np.float64(step))
     return max(floor, start - (start - floor) * np.float64(step) / parameter)
 

@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
@@ -54,6 +53,7 @@ from tabq.checks import (
     check_bool,
     check_callback,
     check_discrete_env,
+    check_instance,
     check_int,
     check_real,
     check_scores,
@@ -62,11 +62,11 @@ from tabq.checks import (
 from tabq.config import UPDATE_RULES, QLearningConfig
 from tabq.evaluation import keep_best
 from tabq.policy import greedy_action
+from tabq.results import TrainResult
 from tabq.seeding import agent_generator
 from tabq.toy_envs import action_counts
 
 __all__ = [
-    "TrainResult",
     "double_q_value",
     "expected_sarsa_value",
     "q_learning",
@@ -159,26 +159,6 @@ def td_update(q_value, target, alpha: float):
     return q_value + alpha * (target - q_value)
 
 
-@dataclass
-class TrainResult:
-    """What a training run produced."""
-
-    q_table: np.ndarray
-    """the final Q-table, shape (n_states, n_actions)."""
-    best_q_table: np.ndarray
-    """the Q-table that scored best in the periodic tests (the final one if none ran)."""
-    best_score: float
-    """its test score (NaN if no test ran)."""
-    episode_returns: np.ndarray
-    """undiscounted return of each finished training episode, in order."""
-    episode_lengths: np.ndarray
-    """length in steps of each finished training episode."""
-    test_steps: np.ndarray
-    """the steps at which the callback ran."""
-    test_scores: np.ndarray
-    """the score it returned at each of them."""
-
-
 def q_learning(
     env: gym.Env,
     config: QLearningConfig,
@@ -207,13 +187,12 @@ def q_learning(
 
     Raises:
         TypeError, ValueError: for a bad argument, a Q-table of more than
-            :data:`tabq.checks.MAX_TABLE_ENTRIES` (before it is allocated), a reward from the
+            :data:`tabq.bounds.MAX_TABLE_ENTRIES` (before it is allocated), a reward from the
             env that is not a finite real number, or a callback that returns no score.
     """
     n_states, n_actions = check_discrete_env(env)
     check_table_entries(n_states * n_actions)
-    if not isinstance(config, QLearningConfig):
-        raise TypeError(f"config must be a QLearningConfig, got {type(config).__name__}")
+    check_instance("config", config, QLearningConfig)
     seed = check_int("seed", seed, 0)
     check_callback(callback)
     check_bool("progress", progress)

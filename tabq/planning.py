@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from tabq.checks import check_env, check_int, check_q_table, check_real
+from tabq.checks import check_env, check_instance, check_int, check_q_table, check_real
 from tabq.toy_envs import action_counts
 from tabq.wrappers import time_bucket, time_limit
 
@@ -178,10 +178,7 @@ def tabular_model(env: gym.Env) -> TabularModel:
 
 
 def _check_model(model) -> None:
-    if not isinstance(model, TabularModel):
-        raise TypeError(
-            f"model must be a TabularModel (tabq.tabular_model(env)), got {type(model).__name__}"
-        )
+    check_instance("model", model, TabularModel, "tabq.tabular_model(env) gives one")
 
 
 def _check_iterations(horizon, tolerance, max_iterations) -> None:

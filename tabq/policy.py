@@ -2,19 +2,35 @@
 
 :func:`greedy_action` chooses from one row of Q-values; the compiled engine makes the same
 choice from the same random keys (see :mod:`tabq.kernels`).
+
+A rate (epsilon, or alpha) is a constant float or a :class:`Schedule`. A schedule is one
+object in three forms: called at a step (the tutorial's loop), as data (:meth:`Schedule.to_dict`,
+a run file's JSON) and compiled (:meth:`Schedule.compiled`, the tuple the compiled loop reads);
+:func:`compiled_rate`, :func:`rate_to_dict` and :func:`rate_from_dict` take a constant too.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from tabq.checks import check_bool, check_int, check_real
+from tabq.checks import check_bool, check_choice, check_fields, check_int, check_real
 
-__all__ = ["ExponentialDecay", "LinearDecay", "greedy_action"]
+__all__ = [
+    "SCHEDULES",
+    "ExponentialDecay",
+    "LinearDecay",
+    "Schedule",
+    "compiled_rate",
+    "greedy_action",
+    "rate_from_dict",
+    "rate_to_dict",
+]
 
 
 def greedy_action(
@@ -139,8 +155,34 @@ def _check_start_and_floor(schedule) -> None:
         raise ValueError(f"schedule floor must not exceed start, got floor {floor} > start {start}")
 
 
+class Schedule:
+    """What the schedules share: a rate that never rises, from ``start`` down to ``floor``,
+    named by its ``kind`` in a config file and by its ``code`` in the compiled loop."""
+
+    kind: ClassVar[str]
+    """its name in a config file's ``{"kind": ..., fields}``."""
+    code: ClassVar[int]
+    """its code in the compiled form (:func:`tabq.kernels._scheduled` branches on it)."""
+    start: float
+    floor: float
+
+    def to_dict(self) -> dict:
+        """The schedule as JSON-ready data, its kind first: ``{"kind": ..., fields}``."""
+        return {"kind": self.kind, **dataclasses.asdict(self)}
+
+    def compiled(self) -> tuple[int, float, float, float, int]:
+        """The schedule as the compiled loop reads it, ``(code, start, parameter, floor,
+        floor_step)``: ``parameter`` its factor or its n_steps, ``floor_step`` the first step
+        at its floor (:attr:`steps_to_floor`; the last step for one that never gets there)."""
+        try:
+            floor_step = self.steps_to_floor
+        except ValueError:  # it never reaches its floor
+            floor_step = MAX_SCHEDULE_STEP
+        return self.code, self.start, float(self._parameter), self.floor, int(floor_step)
+
+
 @dataclass(frozen=True)
-class ExponentialDecay:
+class ExponentialDecay(Schedule):
     """A rate multiplied by ``factor`` each step, down to ``floor``: the exploration rate
     epsilon, or a decaying step size alpha::
 
@@ -156,6 +198,8 @@ class ExponentialDecay:
     46051
     """
 
+    kind: ClassVar[str] = "exponential"
+    code: ClassVar[int] = 0
     start: float = 1.0
     """epsilon at step 0."""
     factor: float = 0.99995
@@ -187,9 +231,13 @@ class ExponentialDecay:
         estimate = math.ceil(math.log(self.floor / self.start) / math.log(self.factor))
         return _first_step_at_floor(self, estimate)
 
+    @property
+    def _parameter(self) -> float:
+        return self.factor
+
 
 @dataclass(frozen=True)
-class LinearDecay:
+class LinearDecay(Schedule):
     """A rate falling linearly from ``start`` to ``floor`` over ``n_steps`` steps (epsilon, or
     a decaying step size alpha)::
 
@@ -200,6 +248,8 @@ class LinearDecay:
     (1.0, 0.55, 0.1, 0.1)
     """
 
+    kind: ClassVar[str] = "linear"
+    code: ClassVar[int] = 1
     start: float = 1.0
     """epsilon at step 0."""
     floor: float = 0.1
@@ -221,3 +271,46 @@ class LinearDecay:
     def steps_to_floor(self) -> int:
         """The first step at which epsilon equals the floor, ``n_steps`` in exact arithmetic."""
         return _first_step_at_floor(self, self.n_steps)
+
+    @property
+    def _parameter(self) -> float:
+        return self.n_steps
+
+
+SCHEDULES = {schedule.kind: schedule for schedule in (ExponentialDecay, LinearDecay)}
+"""Each schedule by the kind a config file names."""
+
+
+def compiled_rate(rate: float | Schedule) -> tuple[int, float, float, float, int]:
+    """A rate as the compiled loop reads it (:meth:`Schedule.compiled`); a constant ``x`` is
+    a linear schedule at its floor ``x`` from step 0.
+
+    >>> compiled_rate(0.1), compiled_rate(LinearDecay(1.0, 0.1, 1_000))
+    ((1, 0.1, 1.0, 0.1, 0), (1, 1.0, 1000.0, 0.1, 1000))
+    """
+    if isinstance(rate, Schedule):
+        return rate.compiled()
+    return LinearDecay.code, rate, 1.0, rate, 0
+
+
+def rate_to_dict(rate: float | Schedule) -> float | dict:
+    """A rate as JSON-ready data: a constant as itself, a schedule as its
+    :meth:`~Schedule.to_dict`."""
+    return rate.to_dict() if isinstance(rate, Schedule) else rate
+
+
+def rate_from_dict(name: str, data) -> float | Schedule:
+    """The inverse of :func:`rate_to_dict`: a number stays itself (the config checks it), a
+    ``{"kind": ..., fields}`` object becomes the schedule of that kind, checked.
+
+    Raises:
+        TypeError, ValueError: for an object without a known kind, or with a field that its
+            schedule does not take.
+    """
+    if not isinstance(data, dict):
+        return data
+    fields = dict(data)
+    if "kind" not in fields:
+        raise ValueError(f"{name} needs a kind, one of {', '.join(SCHEDULES)}; it has none")
+    kind = check_choice(f"{name} kind", fields.pop("kind"), tuple(SCHEDULES))
+    return SCHEDULES[kind](**check_fields(SCHEDULES[kind], fields, kind))

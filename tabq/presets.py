@@ -9,14 +9,21 @@ from __future__ import annotations
 
 import dataclasses
 
-from tabq import engine
-from tabq.checks import check_choice, check_fields, check_int, check_seeds
+from tabq.checks import (
+    check_bool,
+    check_choice,
+    check_fields,
+    check_instance,
+    check_int,
+    check_seeds,
+)
 from tabq.config import CheckpointTest, Preset, QLearningConfig
-from tabq.engine import RunsResult
+from tabq.engine import BlogTestRuns, EpisodeTest, PreparedEnv, train_model_runs
 from tabq.envs import EnvConfig
 from tabq.evaluation import TEST_SEED, ExactTest
-from tabq.learner import TrainResult, q_learning
+from tabq.learner import q_learning
 from tabq.policy import ExponentialDecay, LinearDecay
+from tabq.results import RunsResult, TrainResult
 from tabq.toy_envs import MAXIMIZATION_BIAS_ID
 from tabq.wrappers import gaussian_kernel_torques
 
@@ -29,20 +36,19 @@ __all__ = [
 ]
 
 
-def make_test(test: CheckpointTest, env: EnvConfig, seeds: list[int]):
-    """The periodic test of runs with these training seeds, on its own instances of the env.
-
-    One seed (the scalar loop): a callable ``q_table -> score``, seeded ``TEST_SEED + seed``.
-    Several (the compiled engine): a callable ``q_tables -> scores``, each run tested on
-    episodes (or, for the blog's test, an env) seeded as the scalar loop seeds its own.
+def _checkpoint_test(test: CheckpointTest, env: PreparedEnv, seeds: list[int]):
+    """The periodic test of runs with these (checked) training seeds, a callable ``q_tables
+    -> scores``: the exact one on ``env``'s transition table (it only reads it), the others
+    compiled, on ``env``'s arrays, each run tested on episodes (or, for the blog's test, an
+    env) of its own, seeded ``TEST_SEED + seed`` as the scalar loop seeds its own.
     """
     test_seeds = [TEST_SEED + seed for seed in seeds]
     if test.kind == "exact":
-        return ExactTest(env.make())
+        return ExactTest(env.env)
     if test.kind == "episodes":
-        return engine.EpisodeTest(env, n_episodes=test.length, seeds=test_seeds)
+        return EpisodeTest.on_model(env.model, test.length, test_seeds)
     if test.kind == "blog":  # compiled, as BlogTest on the env seeded TEST_SEED + seed
-        return engine.BlogTestRuns(env, n_steps=test.length, seeds=test_seeds)
+        return BlogTestRuns.on_model(env.model, test.length, test_seeds)
     return None
 
 
@@ -197,15 +203,19 @@ def get_preset(name: str) -> Preset:
 def with_learning(preset: Preset, **changes) -> Preset:
     """The same preset with some learning fields replaced (a new, checked :class:`Preset`),
     such as another step budget or update rule: ``with_learning(preset, n_steps=5_000)``."""
-    _check_preset(preset)
+    hint = f"tabq.get_preset({preset!r}) gives one" if isinstance(preset, str) else ""
+    check_instance("preset", preset, Preset, hint)
     check_fields(QLearningConfig, changes, "the learning config")
+    if not changes:  # a Preset is checked whole when it is made, and frozen
+        return preset
     return dataclasses.replace(preset, learning=dataclasses.replace(preset.learning, **changes))
 
 
-def _check_preset(preset) -> None:
-    if not isinstance(preset, Preset):
-        hint = f" (tabq.get_preset({preset!r}) gives one)" if isinstance(preset, str) else ""
-        raise TypeError(f"preset must be a tabq.Preset{hint}, got {type(preset).__name__}")
+def _learning(preset: Preset, n_steps: int | None, changes: dict) -> QLearningConfig:
+    """``preset``'s learning config with ``changes``, and ``n_steps`` unless it is None,
+    checked (the preset too)."""
+    steps = {} if n_steps is None else {"n_steps": n_steps}
+    return with_learning(preset, **changes, **steps).learning
 
 
 def train_preset(
@@ -217,14 +227,14 @@ def train_preset(
     The periodic test runs on its own instance of the env, seeded ``TEST_SEED + seed``:
     apart from training and from the held-out evaluation.
     """
-    _check_preset(preset)
+    learning = _learning(preset, n_steps, {})
     seed = check_int("seed", seed, 0)
+    check_bool("progress", progress)
     if preset.engine == "compiled":
-        return train_preset_runs(preset, [seed], n_steps, progress).run(0)
-    test = _single(make_test(preset.test, preset.env, [seed]))
-    return q_learning(
-        preset.env.make(), _learning(preset, n_steps), seed=seed, callback=test, progress=progress
-    )
+        return _train_compiled(preset, learning, [seed], progress).run(0)
+    env = PreparedEnv(preset.env)  # trained on; the test reads it (or its arrays) only
+    test = _single(_checkpoint_test(preset.test, env, [seed]))
+    return q_learning(env.env, learning, seed=seed, callback=test, progress=progress)
 
 
 def train_preset_runs(
@@ -242,13 +252,17 @@ def train_preset_runs(
     ``changes`` replace fields of the preset's learning config (``alpha=0.05``, ...), for
     experiments that vary one thing at a time.
     """
-    learning = _learning(with_learning(preset, **changes), n_steps)  # checks preset, changes
+    learning = _learning(preset, n_steps, changes)
     seeds = check_seeds(seeds)
-    test = make_test(preset.test, preset.env, seeds)
-    return engine.train_runs(
-        preset.env, learning, seeds=seeds, n_envs=preset.n_envs, callback=test, progress=progress
-    )
+    check_bool("progress", progress)
+    return _train_compiled(preset, learning, seeds, progress)
 
 
-def _learning(preset: Preset, n_steps: int | None) -> QLearningConfig:
-    return (preset if n_steps is None else with_learning(preset, n_steps=n_steps)).learning
+def _train_compiled(
+    preset: Preset, learning: QLearningConfig, seeds: list[int], progress: bool
+) -> RunsResult:
+    """The runs of ``preset`` with its ``learning`` replaced, all checked: its env built and
+    its arrays read once, for the engine and the periodic test alike."""
+    env = PreparedEnv(preset.env)
+    test = _checkpoint_test(preset.test, env, seeds)
+    return train_model_runs(env.model, learning, seeds, preset.n_envs, test, progress)

@@ -33,9 +33,17 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from tabq.checks import check_discrete_env, check_int, check_q_table, check_real, printable
+from tabq.bounds import MAX_TABLE_ENTRIES
+from tabq.checks import (
+    check_discrete_env,
+    check_instance,
+    check_int,
+    check_q_table,
+    check_real,
+    printable,
+)
 from tabq.config import Preset
-from tabq.envs import MAX_TABLE_ENTRIES, EnvConfig
+from tabq.envs import EnvConfig
 from tabq.files import check_file_name, write_atomically
 
 __all__ = ["Run", "load_run", "save_run"]
@@ -81,8 +89,7 @@ class Run:
             TypeError, ValueError: if the preset is not a :class:`Preset`, the seed not an
                 integer >= 0, the score not a finite real number, or the Q-table does not fit.
         """
-        if not isinstance(self.preset, Preset):
-            raise TypeError(f"preset must be a Preset, got {type(self.preset).__name__}")
+        check_instance("preset", self.preset, Preset)
         object.__setattr__(self, "seed", check_int("seed", self.seed, 0))  # frozen
         if self.best_test_score is not None:
             score = check_real("best_test_score", self.best_test_score)

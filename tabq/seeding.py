@@ -25,12 +25,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from tabq.bounds import MAX_ENVS
 from tabq.checks import check_int
 
-__all__ = ["MAX_ENVS", "agent_generator", "env_generators"]
-
-MAX_ENVS = 100_000
-"""The most envs a compiled run steps in turn (each holds its own state and generator)."""
+__all__ = ["agent_generator", "env_generators"]
 
 
 def agent_generator(seed: int) -> np.random.Generator:

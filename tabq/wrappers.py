@@ -13,7 +13,14 @@ from collections.abc import Sequence
 import gymnasium as gym
 import numpy as np
 
-from tabq.checks import check_bool, check_env, check_int, check_real, check_real_array
+from tabq.checks import (
+    check_bool,
+    check_env,
+    check_instance,
+    check_int,
+    check_real,
+    check_real_array,
+)
 from tabq.compiling import cached_njit
 
 __all__ = [
@@ -130,10 +137,12 @@ class BoxBins:
             raise ValueError(
                 f"bins {self.bins} make {n_states:,} states, more than an int64 can count"
             )
-        self._scale = scale
-        self._last = np.array(self.bins) - 1
-        # flat = sum_d index_d * stride_d, the first dimension varying slowest
-        self._strides = np.cumprod((self.bins[1:] + (1,))[::-1])[::-1].astype(np.int64)
+        self.scale = scale
+        """bins per unit of each dimension, ``n_d / (high_d - low_d)``, float64."""
+        self.last = np.array(self.bins, dtype=np.int64) - 1
+        """each dimension's last bin index, ``bins_d - 1``, int64."""
+        self.strides = np.cumprod((self.bins[1:] + (1,))[::-1])[::-1].astype(np.int64)
+        """``flat = sum_d index_d * strides_d``, the first dimension varying slowest, int64."""
 
     @property
     def n_states(self) -> int:
@@ -155,8 +164,7 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
         ValueError: if an observation is not of the box's dimension, or holds NaN (it has
             no bin; it is not bin 0).
     """
-    if not isinstance(bins, BoxBins):
-        raise TypeError(f"bins must be a tabq.BoxBins, got {type(bins).__name__}")
+    check_instance("bins", bins, BoxBins)
     obs = check_real_array("an observation", obs)
     if obs.ndim == 0 or obs.shape[-1] != bins.low.size:
         raise ValueError(
@@ -165,10 +173,10 @@ def bin_indices(obs: np.ndarray, bins: BoxBins) -> np.ndarray:
         )
     # clip into the box first (no overflow for huge values), then the upper bound itself
     # into the last bin
-    index = np.floor((np.clip(obs, bins.low, bins.high) - bins.low) * bins._scale)
+    index = np.floor((np.clip(obs, bins.low, bins.high) - bins.low) * bins.scale)
     if np.isnan(index).any():
         raise ValueError(f"cannot bin an observation holding NaN: {obs}")
-    return np.minimum(index, bins._last).astype(np.int64) @ bins._strides
+    return np.minimum(index, bins.last).astype(np.int64) @ bins.strides
 
 
 def _box_bins(space: gym.Space, bins, low=None, high=None, extra_top_bin=False) -> BoxBins:

@@ -40,6 +40,8 @@ NOT_SWEPT = {
     "td_update": "every step's arithmetic; QLearningConfig checks its inputs once",
     "expected_sarsa_value": "every step's arithmetic; QLearningConfig checks its inputs once",
     "double_q_value": "every step's arithmetic; QLearningConfig checks its inputs once",
+    "engine.train_model_runs": "the loop on plain data: train_runs and train_preset_runs "
+    "check its arguments, once",
 }
 
 
@@ -185,6 +187,7 @@ def valid_calls(tmp_path):
             dict(env_config=preset.env, n_steps=10, seeds=[0]),
         ),
         "engine.env_model": (engine.env_model, dict(env_config=preset.env)),
+        "engine.PreparedEnv": (engine.PreparedEnv, dict(env_config=preset.env)),
         "engine.steps_env": (engine.steps_env, dict(env_config=preset.env)),
         "plots.plot_band": (
             plots.plot_band,

@@ -7,7 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from tabq.checks import check_bool, check_int, check_real
+from tabq.checks import check_bool, check_instance, check_int, check_real
 from tabq.config import CheckpointTest, Preset, QLearningConfig
 from tabq.engine import BlogTestRuns, EpisodeTest, held_out_returns
 from tabq.engine import train_runs as train_runs_on_engine
@@ -16,6 +16,7 @@ from tabq.evaluation import BlogTest, ExactTest, bootstrap_ci, greedy_returns, k
 from tabq.learner import double_q_value, q_learning
 from tabq.pcg64 import generator_states
 from tabq.planning import (
+    TabularModel,
     exact_greedy_return,
     greedy_policy,
     optimal_return,
@@ -80,6 +81,28 @@ def test_a_refused_array_is_shown_on_one_short_line(check):
     message = str(refusal.value)
     assert message.startswith("x must be ") and "got ndarray array([[0., 0., " in message
     assert "\n" not in message and len(message) < 120
+
+
+@pytest.mark.parametrize(
+    "cls, hint, name",
+    [
+        (Preset, "", "tabq.Preset"),  # exported: named as the user reaches it
+        (ExactTest, "", "tabq.ExactTest"),
+        (TabularModel, "tabular_model(env) gives one", "tabq.planning.TabularModel"),
+        (gym.Env, "", "gymnasium.Env"),  # another package's: by its package, not gymnasium.core
+    ],
+)
+def test_a_wrong_instance_is_named_by_how_the_user_reaches_its_class(cls, hint, name):
+    shown_hint = rf" \({re.escape(hint)}\)" if hint else ""
+    with pytest.raises(
+        TypeError, match=rf"^thing must be a {re.escape(name)}{shown_hint}, got int 3$"
+    ):
+        check_instance("thing", 3, cls, hint)
+
+
+def test_a_right_instance_is_returned_as_it_came():
+    config = QLearningConfig()
+    assert check_instance("config", config, QLearningConfig) is config
 
 
 def frozen_lake():
@@ -182,7 +205,8 @@ class StatesFromOne(gym.ObservationWrapper):
         (
             lambda: q_learning("FrozenLake-v1", QLearningConfig(n_steps=10), seed=0),
             TypeError,
-            r"env must be a gymnasium.Env \(gymnasium.make\(...\)\), got str 'FrozenLake-v1'",
+            r"^env must be a gymnasium.Env \(gymnasium.make\(...\) gives one\), "
+            r"got str 'FrozenLake-v1'$",
         ),
         (
             lambda: train_preset_runs(get_preset("frozenlake"), 5, progress=False),
@@ -232,7 +256,8 @@ class StatesFromOne(gym.ObservationWrapper):
         (
             lambda: train_preset_runs("frozenlake", [0], progress=False),
             TypeError,
-            r"preset must be a tabq.Preset \(tabq.get_preset\('frozenlake'\) gives one\), got str",
+            r"^preset must be a tabq.Preset \(tabq.get_preset\('frozenlake'\) gives one\), "
+            r"got str 'frozenlake'$",
         ),
         (
             lambda: train_preset(get_preset("frozenlake"), seed="0", progress=False),
@@ -316,12 +341,13 @@ class StatesFromOne(gym.ObservationWrapper):
         (
             lambda: train_runs_on_engine("FrozenLake-v1", QLearningConfig(n_steps=10), seeds=[0]),
             TypeError,
-            r"the compiled engine takes an env recipe, tabq.EnvConfig \(a preset's .env\), got str",
+            r"^env_config must be a tabq.EnvConfig \(a preset's .env is one\), "
+            r"got str 'FrozenLake-v1'$",
         ),
         (
             lambda: held_out_returns(frozen_lake(), np.zeros((16, 4))),
             TypeError,
-            "the compiled engine takes an env recipe, tabq.EnvConfig .* got TimeLimit",
+            r"^env_config must be a tabq.EnvConfig \(a preset's .env is one\), got TimeLimit ",
         ),
         (
             lambda: train_runs_on_engine(
@@ -338,12 +364,13 @@ class StatesFromOne(gym.ObservationWrapper):
         (
             lambda: value_iteration(frozen_lake(), 0.9),
             TypeError,
-            r"model must be a TabularModel \(tabq.tabular_model\(env\)\), got TimeLimit",
+            r"^model must be a tabq.planning.TabularModel \(tabq.tabular_model\(env\) gives one\), "
+            r"got TimeLimit ",
         ),
         (
             lambda: optimal_return(None),
             TypeError,
-            "model must be a TabularModel .*, got NoneType",
+            r"^model must be a tabq.planning.TabularModel \(.*\), got NoneType None$",
         ),
         (
             lambda: exact_greedy_return(tabular_model(frozen_lake()), [[0.0] * 4] * 16),
@@ -363,12 +390,12 @@ class StatesFromOne(gym.ObservationWrapper):
         (
             lambda: time_bucket_greedy_return("model", np.zeros((64, 4)), 4),
             TypeError,
-            "model must be a TabularModel .*, got str",
+            r"^model must be a tabq.planning.TabularModel \(.*\), got str 'model'$",
         ),
         (
             lambda: bin_indices(np.array([0.5]), (4,)),
             TypeError,
-            "bins must be a tabq.BoxBins, got tuple",
+            r"^bins must be a tabq.BoxBins, got tuple \(4,\)$",
         ),
         (
             lambda: bin_indices(["0.5"], BoxBins([-1], [1], 4)),
@@ -525,7 +552,7 @@ class StatesFromOne(gym.ObservationWrapper):
         (
             lambda: record_frames(None, np.zeros((16, 4))),
             TypeError,
-            r"env must be a gymnasium.Env \(gymnasium.make\(...\)\), got NoneType",
+            r"^env must be a gymnasium.Env \(gymnasium.make\(...\) gives one\), got NoneType None$",
         ),
         (
             lambda: BoxBins([0.0], [1.0], 4, extra_top_bin="yes"),
@@ -678,9 +705,24 @@ class StatesFromOne(gym.ObservationWrapper):
             "this result holds runs 0 to 0, got run 5$",
         ),
         (
+            lambda: q_learning(frozen_lake(), {"n_steps": 10}, seed=0),
+            TypeError,
+            r"^config must be a tabq.QLearningConfig, got dict \{'n_steps': 10\}$",
+        ),
+        (
+            lambda: train_runs_on_engine(EnvConfig("FrozenLake-v1"), None, seeds=[0]),
+            TypeError,
+            "^config must be a tabq.QLearningConfig, got NoneType None$",
+        ),
+        (
+            lambda: dataclasses.replace(get_preset("frozenlake"), test="exact"),
+            TypeError,
+            "^preset test must be a tabq.CheckpointTest, got str 'exact'$",
+        ),
+        (
             lambda: Run(q_table="x", preset=None, seed=-1),
             TypeError,
-            "preset must be a Preset, got NoneType$",
+            "^preset must be a tabq.Preset, got NoneType None$",
         ),
         (
             lambda: Run(q_table="x", preset=get_preset("frozenlake"), seed=0),

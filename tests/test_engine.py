@@ -531,7 +531,7 @@ def test_the_compiled_pendulum_observation_is_the_wrappers_own_at_the_bin_edges(
     env_config = dataclasses.replace(get_preset("pendulum").env, bins=(angle_bins, 11))
     model = env_model(env_config)
     box_bins = env_config.make().get_wrapper_attr("box_bins")
-    edges = box_bins.low[0] + np.arange(angle_bins + 1) / box_bins._scale[0]
+    edges = box_bins.low[0] + np.arange(angle_bins + 1) / box_bins.scale[0]
     offsets = np.array([-1e-5, -1e-6, -1e-7, -1e-9, 0.0, 1e-9, 1e-7, 1e-6, 1e-5])
     near_edges = (edges[:, None] + offsets).ravel()
     generator = np.random.default_rng(2)

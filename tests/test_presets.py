@@ -5,7 +5,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from tabq.config import MAX_ENVS, CheckpointTest, Preset
+from tabq.bounds import MAX_ENVS
+from tabq.config import CheckpointTest, Preset
 from tabq.envs import EnvConfig
 from tabq.evaluation import TEST_SEED, BlogTest
 from tabq.learner import q_learning
@@ -77,7 +78,11 @@ def test_an_unknown_test_kind_is_refused():
         ({"description": 3}, TypeError, "preset description must be a string, got int"),
         ({"description": "x" * 1_001}, ValueError, "at most 1000 characters, got 1,001"),
         ({"name": "x" * 1_001}, ValueError, "preset name must be at most 1000 characters"),
-        ({"learning": {"alpha": 0.1}}, TypeError, "learning must be a QLearningConfig, got dict"),
+        (
+            {"learning": {"alpha": 0.1}},
+            TypeError,
+            r"^preset learning must be a tabq.QLearningConfig, got dict \{'alpha': 0.1\}$",
+        ),
         (
             {"n_envs": 2, "engine": "scalar"},
             ValueError,
