@@ -1,3 +1,4 @@
+import json
 import math
 
 import numpy as np
@@ -8,7 +9,18 @@ from hypothesis import strategies as st
 from tabq.config import QLearningConfig
 from tabq.engine import train_runs
 from tabq.envs import EnvConfig
-from tabq.policy import ExponentialDecay, LinearDecay, greedy_action
+from tabq.kernels import _scheduled
+from tabq.policy import (
+    MAX_SCHEDULE_STEP,
+    SCHEDULES,
+    ExponentialDecay,
+    LinearDecay,
+    Schedule,
+    compiled_rate,
+    greedy_action,
+    rate_from_dict,
+    rate_to_dict,
+)
 
 from .conftest import at_most
 
@@ -182,3 +194,28 @@ def test_the_floor_step_of_a_floor_near_the_smallest_float_is_found_promptly():
         config = QLearningConfig(n_steps=100, epsilon=schedule)
         train_runs(EnvConfig("FrozenLake-v1"), config, seeds=[0], progress=False)
     assert schedule(step) == schedule.floor < schedule(step - 1)
+
+
+RATES = [
+    0.1,
+    ExponentialDecay(),
+    ExponentialDecay(0.9, 0.999, 0.05),
+    ExponentialDecay(1.0, 1.0, 0.1),  # never at its floor
+    LinearDecay(0.8, 0.01, 10_000),
+]
+
+
+@pytest.mark.parametrize("rate", RATES, ids=repr)
+def test_a_rate_s_compiled_form_is_the_rate_at_every_step(rate):
+    compiled = compiled_rate(rate)
+    for step in (0, 1, 999, 10_000, 46_050, 46_051, 46_052, 10**9, MAX_SCHEDULE_STEP - 1):
+        expected = rate if isinstance(rate, float) else rate(step)
+        assert _scheduled(step, compiled) == expected, step
+
+
+@pytest.mark.parametrize("rate", RATES, ids=repr)
+def test_a_rate_s_dict_form_names_its_kind_and_comes_back_the_same(rate):
+    data = json.loads(json.dumps(rate_to_dict(rate)))
+    if isinstance(rate, Schedule):
+        assert SCHEDULES[data["kind"]] is type(rate)
+    assert rate_from_dict("epsilon", data) == rate

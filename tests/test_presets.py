@@ -232,3 +232,20 @@ def test_double_q_learning_never_goes_left_more_than_at_its_start_where_q_learni
     assert left["q-learning"][:20].max() > 0.6
     assert left["double-q"][:20].max() < 0.55
     assert left["double-q"][-100:].mean() < left["q-learning"][-100:].mean()
+
+
+@pytest.mark.parametrize("kind", ["exact", "episodes", "blog", None])
+@pytest.mark.parametrize("engine", ["compiled", "scalar"])
+def test_a_preset_builds_its_env_once_for_training_and_its_test(monkeypatch, kind, engine):
+    preset = dataclasses.replace(
+        get_preset("frozenlake"), test=CheckpointTest(kind, length=10), engine=engine
+    )
+    built, make = [], EnvConfig.make
+    monkeypatch.setattr(
+        EnvConfig, "make", lambda self, **kw: built.append(self) or make(self, **kw)
+    )
+    if engine == "compiled":
+        train_preset_runs(preset, [0, 1], n_steps=2_000, progress=False)
+    else:
+        train_preset(preset, seed=0, n_steps=2_000, progress=False)
+    assert built == [preset.env]
