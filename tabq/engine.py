@@ -148,7 +148,8 @@ class PreparedEnv:
     def __init__(self, env_config: EnvConfig):
         self.env_config = _check_env_config(env_config)
         self.env: gym.Env = env_config.make()
-        """the env, built once: read, never stepped here (the exact test reads its ``P``)."""
+        """the env, built once: the model and the exact test read it, the scalar loop alone
+        steps it."""
 
     @cached_property
     def model(self) -> kernels.TableModel | kernels.PendulumModel:

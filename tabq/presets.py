@@ -201,8 +201,9 @@ def get_preset(name: str) -> Preset:
 
 
 def with_learning(preset: Preset, **changes) -> Preset:
-    """The same preset with some learning fields replaced (a new, checked :class:`Preset`),
-    such as another step budget or update rule: ``with_learning(preset, n_steps=5_000)``."""
+    """The same preset with some learning fields replaced (a new, checked :class:`Preset`;
+    without changes, ``preset`` itself), such as another step budget or update rule:
+    ``with_learning(preset, n_steps=5_000)``."""
     hint = f"tabq.get_preset({preset!r}) gives one" if isinstance(preset, str) else ""
     check_instance("preset", preset, Preset, hint)
     check_fields(QLearningConfig, changes, "the learning config")
@@ -224,8 +225,8 @@ def train_preset(
     """Train ``preset`` with ``seed`` on the engine it names, optionally for another number
     of environment steps.
 
-    The periodic test runs on its own instance of the env, seeded ``TEST_SEED + seed``:
-    apart from training and from the held-out evaluation.
+    The periodic test plays episodes of its own, seeded ``TEST_SEED + seed``, apart from
+    training and from the held-out evaluation (the exact one plays none: it reads ``P``).
     """
     learning = _learning(preset, n_steps, {})
     seed = check_int("seed", seed, 0)
