@@ -42,6 +42,7 @@ _EXPORTS = {  # each public name, and the module that defines it
     "angle_features": "tabq.wrappers",
     "bin_indices": "tabq.wrappers",
     "gaussian_kernel_torques": "tabq.wrappers",
+    "random_lake": "tabq.lakes",
     # exact planning
     "exact_greedy_return": "tabq.planning",
     "greedy_policy": "tabq.planning",
@@ -49,6 +50,8 @@ _EXPORTS = {  # each public name, and the module that defines it
     "tabular_model": "tabq.planning",
     "time_bucket_greedy_return": "tabq.planning",
     "value_iteration": "tabq.planning",
+    "LakeScores": "tabq.lakes",
+    "random_lake_scores": "tabq.lakes",
     # evaluation and the periodic tests
     "EVALUATION_SEED": "tabq.evaluation",
     "TEST_SEED": "tabq.evaluation",

@@ -36,6 +36,7 @@ WRONG_VALUES = {
 NOT_SWEPT = {
     "TrainResult": "a result tabq builds and returns",
     "RunsResult": "a result tabq builds and returns",
+    "LakeScores": "a result tabq builds and returns",
     "td_target": "every step's arithmetic; QLearningConfig checks its inputs once",
     "td_update": "every step's arithmetic; QLearningConfig checks its inputs once",
     "expected_sarsa_value": "every step's arithmetic; QLearningConfig checks its inputs once",
@@ -148,6 +149,14 @@ def valid_calls(tmp_path):
             dict(best_q_table=q_table.copy(), best_score=0.0, q_table=q_table, score=1.0),
         ),
         "get_preset": (tabq.get_preset, dict(name="frozenlake")),
+        "random_lake": (tabq.random_lake, dict(size=4, map_seed=0, max_episode_steps=20)),
+        "random_lake_scores": (
+            tabq.random_lake_scores,
+            dict(
+                sizes=[4], maps_per_size=1, learning=tabq.QLearningConfig(n_steps=10), seeds=[0],
+                max_episode_steps=20,
+            ),
+        ),
         "held_out_returns": (
             tabq.held_out_returns,
             dict(env_config=preset.env, q_tables=q_table, n_episodes=2, seed=0),
