@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium.envs.toy_text.frozen_lake import generate_random_map
 
-from tabq.checks import check_int, check_seeds
+from tabq.checks import check_instance, check_int, check_seeds
 from tabq.config import QLearningConfig
 from tabq.engine import train_runs
 from tabq.envs import EnvConfig
@@ -75,8 +75,7 @@ def random_lake_scores(
         raise ValueError(f"sizes must hold 1 to {MAX_LAKE_SIZE} sizes, got {len(sizes)}")
     sizes = [check_int("size", size, 2, MAX_LAKE_SIZE) for size in sizes]
     maps_per_size = check_int("maps_per_size", maps_per_size, 1, 1_000)
-    if not isinstance(learning, QLearningConfig):
-        raise TypeError(f"learning must be a tabq.QLearningConfig, got {type(learning).__name__}")
+    check_instance("learning", learning, QLearningConfig)
     seeds = check_seeds(seeds)
     rows = []
     for size in sizes:

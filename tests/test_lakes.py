@@ -39,7 +39,11 @@ def test_each_maps_scores_are_its_optimum_its_stationary_optimum_and_the_mean_le
         (dict(sizes=[]), ValueError, "sizes must hold 1 to 32 sizes, got 0"),
         (dict(sizes=[1]), ValueError, r"size must be an integer in \[2, 32\], got 1"),
         (dict(maps_per_size=0), ValueError, r"maps_per_size must be an integer in \[1, 1000\]"),
-        (dict(learning="fast"), TypeError, "learning must be a tabq.QLearningConfig, got str"),
+        (
+            dict(learning="fast"),
+            TypeError,
+            "^learning must be a tabq.QLearningConfig, got str 'fast'$",
+        ),
         (dict(seeds=[]), ValueError, "seeds must hold at least one seed"),
     ],
 )
