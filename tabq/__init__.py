@@ -49,6 +49,7 @@ _EXPORTS = {  # each public name, and the module that defines it
     "tabular_model": "tabq.planning",
     "time_bucket_greedy_return": "tabq.planning",
     "value_iteration": "tabq.planning",
+    "exact_greedy_values": "tabq.planning",
     # evaluation and the periodic tests
     "EVALUATION_SEED": "tabq.evaluation",
     "TEST_SEED": "tabq.evaluation",

@@ -36,6 +36,7 @@ __all__ = [
     "bellman_backup",
     "greedy_policy",
     "exact_greedy_return",
+    "exact_greedy_values",
     "optimal_return",
     "policy_values",
     "tabular_model",
@@ -349,9 +350,42 @@ def start_value(model: TabularModel, values: np.ndarray):
     return np.sum(values * model.initial_distribution, axis=-1)
 
 
+def exact_greedy_values(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
+    """The exact expected return of a Q-table's greedy policy from each state, within the
+    model's time limit H (the episode starting there)::
+
+        V_0 = 0,   V_k(s) = sum_a pi(a|s) [r(s, a) + gamma sum_s' p(s, a, s') V_{k-1}(s')]
+
+    (``p`` the model's ``continue_prob``), with pi the greedy policy, uniform over tied
+    actions (:func:`greedy_policy`), over the actions each state allows; ``V_H`` is returned,
+    or the converged values if the model has no time limit. Beside the optimum from each
+    state, ``value_iteration(model, gamma, horizon=H).max(axis=1)``, it shows from which
+    states a greedy policy falls short.
+
+    >>> model = tabular_model(gym.make("FrozenLake-v1", is_slippery=False))
+    >>> q_table = np.zeros((16, 4))
+    >>> q_table[14, 2] = 1.0  # right, from beside the goal into it; elsewhere all tied
+    >>> float(exact_greedy_values(model, q_table)[14])
+    1.0
+
+    Given a stack of Q-tables (..., n_states, n_actions), evaluates them all at once and
+    returns values of shape (..., n_states).
+
+    Raises:
+        TypeError: if ``model`` is not a :class:`TabularModel`.
+        ValueError: if the Q-table's shape does not match the model, it holds NaN, or
+            ``gamma`` is not in [0, 1].
+    """
+    _check_model(model)
+    check_q_table(q_table, (model.n_states, model.n_actions), stacked=None, fits="this model")
+    policy = _greedy_policy(_masked(model, q_table))  # among the actions each state allows
+    return policy_values(model, policy, gamma, horizon=model.horizon)
+
+
 def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float = 1.0):
     """The exact expected return of a Q-table's greedy policy, from the initial state and
-    within the model's time limit. On FrozenLake this is the success probability.
+    within the model's time limit: :func:`exact_greedy_values` weighted by the initial
+    distribution. On FrozenLake this is the success probability.
 
     Given a stack of Q-tables (..., n_states, n_actions), evaluates them all at once and
     returns an array of shape (...,); given one table, a float.
@@ -359,11 +393,7 @@ def exact_greedy_return(model: TabularModel, q_table: np.ndarray, gamma: float =
     Raises:
         ValueError: if the Q-table's shape does not match the model, or it holds NaN.
     """
-    _check_model(model)
-    check_q_table(q_table, (model.n_states, model.n_actions), stacked=None, fits="this model")
-    policy = _greedy_policy(_masked(model, q_table))  # among the actions each state allows
-    values = policy_values(model, policy, gamma, horizon=model.horizon)
-    returns = start_value(model, values)
+    returns = start_value(model, exact_greedy_values(model, q_table, gamma))
     return float(returns) if q_table.ndim == 2 else returns
 
 

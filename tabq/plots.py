@@ -20,6 +20,8 @@ __all__ = [
     "plot_pendulum_map",
     "plot_torque_set",
     "rolling_mean",
+    "plot_bands",
+    "slice_means",
 ]
 
 FROZENLAKE_ARROWS = {0: (-1, 0), 1: (0, 1), 2: (1, 0), 3: (0, -1)}
@@ -339,3 +341,61 @@ def plot_band(
     (line,) = ax.plot(x, values.mean(axis=0), label=label, **plot_kwargs)
     ax.fill_between(x, low, high, color=line.get_color(), alpha=0.25, lw=0)
     return ax
+
+
+def plot_bands(x, curves: dict, ax: plt.Axes | None = None, confidence: float = 0.95) -> plt.Axes:
+    """One :func:`plot_band` per entry of ``curves``, in order, each labelled with its key:
+    several rules or settings, each over its seeds, on one set of axes.
+
+    >>> ax = plot_bands([1, 2], {"a": [[0.0, 1.0], [2.0, 3.0]], "b": [[1.0, 1.0], [1.0, 1.0]]})
+    >>> [line.get_label() for line in ax.lines], ax.lines[0].get_ydata().tolist()
+    (['a', 'b'], [1.0, 2.0])
+
+    Args:
+        x: the positions, shape (n_points,).
+        curves: ``{label: values}``, each of shape (n_seeds, n_points).
+        confidence: of each band (:func:`plot_band`).
+    """
+    if not isinstance(curves, dict):
+        raise TypeError(f"curves must be a dict of label: values, got {type(curves).__name__}")
+    if not curves:
+        raise ValueError("curves must hold at least one curve, got none")
+    ax = _axes(ax)
+    for label, values in curves.items():
+        plot_band(x, values, ax=ax, label=str(label), confidence=confidence)
+    return ax
+
+
+def slice_means(end_steps, values, n_steps: int, n_slices: int) -> np.ndarray:
+    """The mean value of the episodes that ended in each of ``n_slices`` equal slices of a
+    run's ``n_steps`` environment steps (NaN for a slice in which none ended)::
+
+        slice j = [j n_steps / n_slices, (j + 1) n_steps / n_slices), the last one closed
+        mean_j  = mean of values[i] over the episodes i whose end_steps[i] lies in slice j
+
+    A learning curve against the environment step that every run of a sweep shares, however
+    long its episodes: the runs' curves stack into (n_runs, n_slices) for :func:`plot_band`.
+
+    >>> slice_means([3, 5, 9, 10], [1.0, 2.0, 3.0, 7.0], n_steps=10, n_slices=2)
+    array([1., 4.])
+
+    Args:
+        end_steps: the step at which each episode ended, in 0 .. n_steps
+            (:attr:`tabq.RunsResult.episode_end_steps` of one run).
+        values: one value per episode (its return, its length).
+    """
+    n_steps = check_int("n_steps", n_steps, 1)
+    n_slices = check_int("n_slices", n_slices, 1, n_steps)
+    end_steps, values = _series("end_steps", end_steps), _series("values", values)
+    if len(values) != len(end_steps):
+        raise ValueError(
+            f"values must give one value per episode ({len(end_steps)}), got {len(values)}"
+        )
+    if np.any((end_steps < 0) | (end_steps > n_steps)):
+        raise ValueError(f"end_steps must lie in 0 .. {n_steps}, got {end_steps.min()} to "
+                         f"{end_steps.max()}")  # fmt: skip
+    inner_edges = np.linspace(0, n_steps, n_slices + 1)[1:-1]
+    slices = np.digitize(end_steps, inner_edges)
+    totals = np.bincount(slices, values, n_slices)
+    counts = np.bincount(slices, None, n_slices)
+    return np.divide(totals, counts, out=np.full(n_slices, np.nan), where=counts > 0)

@@ -210,3 +210,48 @@ def test_a_stack_of_policies_is_evaluated_in_blocks_each_as_if_alone(monkeypatch
     for index in np.ndindex(2, 5):
         alone = policy_values(model, policies[index], 0.99, horizon, tolerance=1e-9)
         np.testing.assert_array_equal(together[index], alone)
+
+
+def test_exact_greedy_values_are_each_states_return_of_the_greedy_policy():
+    # non-slippery 4x4, always right: from 13 and 14 the goal, two steps and one away; from
+    # every other state a hole or the right-hand wall, for ever
+    model = tabular_model(gym.make("FrozenLake-v1", is_slippery=False))
+    always_right = np.zeros((16, 4))
+    always_right[:, 2] = 1.0
+    expected = np.zeros(16)
+    expected[[13, 14]] = 1.0
+    np.testing.assert_array_equal(planning.exact_greedy_values(model, always_right), expected)
+    stack = np.stack([always_right, np.zeros((16, 4))])
+    assert planning.exact_greedy_values(model, stack).shape == (2, 16)
+
+
+def test_exact_greedy_values_start_weighted_are_exact_greedy_return():
+    model = tabular_model(gym.make("Taxi-v4"))
+    q_tables = np.random.default_rng(0).normal(size=(3, 500, 6))
+    values = planning.exact_greedy_values(model, q_tables)
+    np.testing.assert_allclose(
+        values @ model.initial_distribution, exact_greedy_return(model, q_tables), rtol=1e-12
+    )
+
+
+def test_the_greedy_policy_of_the_optimal_q_table_has_the_optimal_values():
+    model = tabular_model(gym.make("FrozenLake-v1").unwrapped)  # no time limit
+    q_star = value_iteration(model, 0.9)
+    np.testing.assert_allclose(
+        planning.exact_greedy_values(model, q_star, 0.9), q_star.max(axis=1), atol=1e-10
+    )
+
+
+@pytest.mark.parametrize(
+    "arguments, error, message",
+    [
+        (("a model", np.zeros((16, 4))), TypeError, "model must be a TabularModel"),
+        ((None, np.zeros((3, 4))), ValueError, r"must have shape \(\.\.\., 16, 4\) for this model"),
+        ((None, np.zeros((16, 4)), 1.5), ValueError, r"gamma must be .* in \[0.0, 1.0\], got 1.5"),
+    ],
+)
+def test_exact_greedy_values_refuses_bad_arguments(arguments, error, message):
+    model = tabular_model(gym.make("FrozenLake-v1"))
+    arguments = (model if arguments[0] is None else arguments[0], *arguments[1:])
+    with pytest.raises(error, match=message):
+        planning.exact_greedy_values(*arguments)

@@ -8,6 +8,7 @@ from matplotlib.text import Annotation
 
 from tabq.plots import (
     plot_band,
+    plot_bands,
     plot_cliffwalking_paths,
     plot_epsilon_schedule,
     plot_frozenlake_policy,
@@ -16,6 +17,7 @@ from tabq.plots import (
     plot_pendulum_map,
     plot_torque_set,
     rolling_mean,
+    slice_means,
 )
 from tabq.policy import ExponentialDecay
 
@@ -214,5 +216,44 @@ def test_the_pendulum_map_puts_angle_across_and_velocity_up():
     ],
 )
 def test_bad_arguments_get_one_clear_error(call, error, message):
+    with pytest.raises(error, match=message):
+        call()
+
+
+def test_slice_means_average_the_episodes_that_ended_in_each_slice():
+    # slices [0, 2), [2, 4), [4, 6), [6, 8), [8, 10]: episodes end at 3, 4, 9 and 10
+    means = slice_means([3, 4, 9, 10], [1.0, 2.0, 3.0, 7.0], n_steps=10, n_slices=5)
+    np.testing.assert_array_equal(means, [np.nan, 1.0, 2.0, np.nan, 5.0])
+
+
+def test_slice_means_are_the_digitized_bincount_they_replace():
+    rng = np.random.default_rng(0)
+    ends = np.sort(rng.choice(np.arange(1, 100_001), size=2_000, replace=False))
+    returns = rng.normal(size=2_000)
+    edges = np.linspace(0, 100_000, 51)
+    slices = np.digitize(ends, edges[1:-1])
+    by_hand = np.bincount(slices, returns, 50) / np.bincount(slices, None, 50)
+    np.testing.assert_array_equal(slice_means(ends, returns, 100_000, 50), by_hand)
+
+
+def test_bands_draw_one_labelled_mean_per_curve_in_order():
+    curves = {"first": [[0.0, 2.0], [2.0, 4.0]], "second": [[5.0, 5.0], [7.0, 7.0]]}
+    ax = plot_bands([10, 20], curves)
+    assert [line.get_label() for line in ax.lines] == ["first", "second"]
+    np.testing.assert_array_equal(ax.lines[0].get_ydata(), [1.0, 3.0])
+    np.testing.assert_array_equal(ax.lines[1].get_ydata(), [6.0, 6.0])
+
+
+@pytest.mark.parametrize(
+    "call, error, message",
+    [
+        (lambda: plot_bands([1], [[1.0], [2.0]]), TypeError, "curves must be a dict"),
+        (lambda: plot_bands([1], {}), ValueError, "curves must hold at least one curve"),
+        (lambda: slice_means([1, 2], [1.0], 10, 2), ValueError, r"one value per episode \(2\)"),
+        (lambda: slice_means([1, 11], [1.0, 2.0], 10, 2), ValueError, r"lie in 0 .. 10"),
+        (lambda: slice_means([1], [1.0], 10, 11), ValueError, "n_slices must be"),
+    ],
+)
+def test_bands_and_slices_refuse_bad_arguments(call, error, message):
     with pytest.raises(error, match=message):
         call()
