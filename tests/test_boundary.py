@@ -219,6 +219,18 @@ def valid_calls(tmp_path):
             dict(torques=[-1.0, 1.0], ax=None, label="l", y=0.0),
         ),
         "plots.rolling_mean": (plots.rolling_mean, dict(values=np.zeros(10), window=3)),
+        "plots.plot_bands": (
+            plots.plot_bands,
+            dict(x=[1, 2], curves={"a": np.zeros((3, 2))}, ax=None, confidence=0.9),
+        ),
+        "plots.slice_means": (
+            plots.slice_means,
+            dict(end_steps=[3, 8], values=[1.0, 2.0], n_steps=10, n_slices=2),
+        ),
+        "exact_greedy_values": (
+            tabq.exact_greedy_values,
+            dict(model=model, q_table=q_table, gamma=0.9),
+        ),
         "record_gif": (
             tabq.record_gif,
             dict(
