@@ -50,6 +50,7 @@ _EXPORTS = {  # each public name, and the module that defines it
     "tabular_model": "tabq.planning",
     "time_bucket_greedy_return": "tabq.planning",
     "value_iteration": "tabq.planning",
+    "exact_greedy_values": "tabq.planning",
     "LakeScores": "tabq.lakes",
     "random_lake_scores": "tabq.lakes",
     # evaluation and the periodic tests
