@@ -9,12 +9,15 @@ first ``tabq.engine.held_out_returns`` (the evaluation loop); then a second proc
 same cache, does the same. Each process also counts the functions numba compiled (tabq's and
 numba's own, its ``numba:compile`` events; a function loaded from the cache is not compiled):
 a second process should compile none. The median of ``K`` repeats (default 3), each on a new
-cache, is reported. Target: a first call compiles in <= 5 s.
+cache, is reported, and saved, with the date, in benchmarks/results/compile_cost.json, which
+``results_table.py`` reads to write benchmarks/README.md. Target: a first call compiles in
+<= 5 s.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
 import statistics
@@ -22,8 +25,11 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 ENVS = ("frozenlake8x8", "pendulum")
+SAVED = Path(__file__).resolve().parent / "results" / "compile_cost.json"
+"""Where the medians are saved: env -> process ("first", "second") -> figure -> value."""
 
 
 def child(env_name: str) -> None:
@@ -74,19 +80,30 @@ def main() -> None:
     print("| env | process | first train_runs (s) | first held_out_returns (s) | "
           "import (s) | functions compiled |")  # fmt: skip
     print("| --- | --- | ---: | ---: | ---: | ---: |")
+    saved = {
+        "measured": datetime.datetime.now(datetime.timezone.utc).date().isoformat(),
+        "command": "python benchmarks/compile_cost.py",
+        "repeats": args.repeats,
+        "envs": {},
+    }
     for env_name in ENVS:
         runs = {"first": [], "second": []}
         for _ in range(args.repeats):
             with tempfile.TemporaryDirectory() as cache_dir:
                 runs["first"].append(first_calls(env_name, cache_dir))
                 runs["second"].append(first_calls(env_name, cache_dir))
+        saved["envs"][env_name] = {}
         for process, rows in runs.items():
             median = {key: statistics.median(row[key] for row in rows) for key in rows[0]}
+            median["compiled"] = max(row["compiled"] for row in rows)
+            saved["envs"][env_name][process] = median
             print(
                 f"| {env_name} | {process}, {'new' if process == 'first' else 'its'} cache | "
                 f"{median['train']:.2f} | {median['evaluate']:.2f} | {median['import']:.2f} | "
-                f"{max(row['compiled'] for row in rows)} |"
+                f"{median['compiled']} |"
             )
+    SAVED.write_text(json.dumps(saved, indent=1) + "\n")
+    print(f"saved in {SAVED}")
 
 
 if __name__ == "__main__":

@@ -30,12 +30,18 @@ FrozenLake is the 8x8 lake. The blog's loop and the scalar one on Pendulum use t
 discretization, (cos, sin, velocity) in 10 x 10 x 10 bins and 11 torques; the compiled engine
 runs the `pendulum` preset's angle features in the targets' 51 x 41 bins with 9 kernel torques.
 Targets: 30M steps/s on FrozenLake8x8 and 10M on Pendulum on one core; two runs >= 1.8x one.
+
+Each env's medians and ratios are saved, with the date, in benchmarks/results/throughput.json
+(an env not measured keeps its saved figures), which ``results_table.py`` reads to write
+benchmarks/README.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import datetime
+import json
 import multiprocessing
 import os
 import statistics
@@ -43,6 +49,7 @@ import threading
 import time
 from collections import defaultdict
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -68,6 +75,10 @@ PAIRED = {  # a ratio measured round by round -> (its numerator's loop, its deno
     "arithmetic": ("arithmetic R=2", "arithmetic R=1"),
     "threads / processes": ("tabq compiled R=2", "tabq compiled, 2 processes"),
 }
+SAVED = Path(__file__).resolve().parent / "results" / "throughput.json"
+"""Where each env's figures are saved: its label -> date, steps, rounds, medians, ratios."""
+LABELS = {"frozenlake": "frozenlake8x8", "pendulum": "pendulum"}
+"""The name each env is saved and tabulated under."""
 TORQUES = gaussian_kernel_torques(11, sigma=0.5)
 PENDULUM_LOW, PENDULUM_HIGH, PENDULUM_BINS = np.array([-1, -1, -8]), np.array([1, 1, 8]), 10
 
@@ -307,6 +318,24 @@ def ratio_spread(ratios: list[float]) -> str:
     return f"{statistics.median(ratios):.2f} ({min(ratios):.2f} to {max(ratios):.2f})"
 
 
+def save(env_name: str, rates: dict[str, list[float]], n_steps: int, n_repeats: int) -> None:
+    """Keep ``env_name``'s medians and round-by-round ratios (median, min, max) in
+    :data:`SAVED`, dated, beside the other env's saved figures."""
+    saved = json.loads(SAVED.read_text()) if SAVED.exists() else {}
+    saved[LABELS[env_name]] = {
+        "measured": datetime.datetime.now(datetime.timezone.utc).date().isoformat(),
+        "command": "python benchmarks/throughput.py",
+        "steps": n_steps,
+        "repeats": n_repeats,
+        "medians": medians(rates),
+        "ratios": {
+            name: {"median": statistics.median(ratios), "min": min(ratios), "max": max(ratios)}
+            for name, ratios in paired_ratios(rates).items()
+        },
+    }
+    SAVED.write_text(json.dumps(saved, indent=1, ensure_ascii=False) + "\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -333,6 +362,8 @@ def main() -> None:
         print("round by round, two cores over one, threads over processes: median (min to max)")
         for name, ratios in paired_ratios(rates).items():
             print(f"{name:28} {ratio_spread(ratios)}")
+        save(env_name, rates, args.steps, args.repeats)
+    print(f"saved in {SAVED}")
 
 
 if __name__ == "__main__":
