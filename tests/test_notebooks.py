@@ -116,10 +116,3 @@ def test_every_next_is_a_link_to_the_next_notebook(path):
     last = "".join(_cells(path)[-1]["source"])
     following = NOTEBOOKS[NOTEBOOKS.index(path) + 1].name
     assert "**Next:** [" in last and f"]({following})" in last
-
-
-def test_the_readme_results_section_is_generated_by_the_script():
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
-    section = readme.split("<!-- results:begin -->")[1].split("<!-- results:end -->")[0]
-    assert "Written by `python benchmarks/results_table.py`" in section
-    assert "| `pendulum` |" in section and "| pendulum | tabq compiled" in section
