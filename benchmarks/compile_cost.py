@@ -5,7 +5,7 @@
 For each env (FrozenLake8x8-v1; the `pendulum` preset's env, its angle features), in a new
 numba cache directory, one fresh process times its first ``tabq.train_runs`` (a
 1,000-step Q-learning run: numba compiles the training loop of that rule and env) and its
-first ``tabq.engine.held_out_returns`` (the evaluation loop); then a second process, on the
+first ``tabq.held_out_returns`` (the evaluation loop); then a second process, on the
 same cache, does the same. Each process also counts the functions numba compiled (tabq's and
 numba's own, its ``numba:compile`` events; a function loaded from the cache is not compiled):
 a second process should compile none. The median of ``K`` repeats (default 3), each on a new
@@ -49,7 +49,7 @@ def child(env_name: str) -> None:
         config = tabq.QLearningConfig(n_steps=1000)
         result = tabq.train_runs(env, config, seeds=[0], progress=False)
         trained = time.perf_counter()
-        tabq.engine.held_out_returns(env, result.q_tables, 10)
+        tabq.held_out_returns(env, result.q_tables, 10)
         evaluated = time.perf_counter()
     compiled = sum(compile_event.is_end for _, compile_event in recorder.buffer)
     seconds = {"import": imported - start, "train": trained - imported}
