@@ -15,7 +15,6 @@ _EXPORTS = {  # each public name, and the module that defines it
     "greedy_action": "tabq.policy",
     # one seed, independent streams for the agent and the env
     "agent_generator": "tabq.seeding",
-    "env_generators": "tabq.seeding",
     # learning
     "CheckpointTest": "tabq.config",
     "Preset": "tabq.config",

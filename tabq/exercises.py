@@ -28,7 +28,6 @@ from tabq.policy import ExponentialDecay, greedy_action
 from tabq.wrappers import BoxBins, bin_indices, gaussian_kernel_torques
 
 __all__ = [
-    "CHECK_SEEDS",
     "check_bootstrap_ci",
     "check_constant_epsilon_ties",
     "check_decaying_epsilon_cliff",

@@ -67,7 +67,6 @@ def valid_calls(tmp_path):
         ),
         "CheckpointTest": (tabq.CheckpointTest, dict(kind="exact", length=10)),
         "agent_generator": (tabq.agent_generator, dict(seed=0)),
-        "env_generators": (tabq.env_generators, dict(seed=0, n_envs=2)),
         "Preset": (
             tabq.Preset,
             dict(
