@@ -35,7 +35,7 @@ def random_lake(size: int, map_seed: int, max_episode_steps: int = 200) -> EnvCo
     """The slippery lake ``generate_random_map(size, seed=map_seed)`` with a time limit.
 
     >>> random_lake(4, map_seed=0).kwargs["desc"]
-    ['SFFF', 'FHFH', 'FFFF', 'HFFG']
+    ['SFFF', 'HHFF', 'FHHF', 'HFFG']
     """
     size = check_int("size", size, 2, MAX_LAKE_SIZE)
     map_seed = check_int("map_seed", map_seed, 0)
