@@ -15,19 +15,18 @@ _EXPORTS = {  # each public name, and the module that defines it
     "greedy_action": "tabq.policy",
     # one seed, independent streams for the agent and the env
     "agent_generator": "tabq.seeding",
-    "env_generators": "tabq.seeding",
     # learning
     "CheckpointTest": "tabq.config",
     "Preset": "tabq.config",
     "QLearningConfig": "tabq.config",
-    "TrainResult": "tabq.learner",
+    "TrainResult": "tabq.results",
     "UPDATE_RULES": "tabq.config",
     "q_learning": "tabq.learner",
     "td_target": "tabq.learner",
     "td_update": "tabq.learner",
     "expected_sarsa_value": "tabq.learner",
     "double_q_value": "tabq.learner",
-    "RunsResult": "tabq.engine",
+    "RunsResult": "tabq.results",
     "train_runs": "tabq.engine",
     "EpisodeTest": "tabq.engine",
     # envs and wrappers
@@ -42,6 +41,7 @@ _EXPORTS = {  # each public name, and the module that defines it
     "angle_features": "tabq.wrappers",
     "bin_indices": "tabq.wrappers",
     "gaussian_kernel_torques": "tabq.wrappers",
+    "random_lake": "tabq.lakes",
     # exact planning
     "exact_greedy_return": "tabq.planning",
     "greedy_policy": "tabq.planning",
@@ -49,6 +49,9 @@ _EXPORTS = {  # each public name, and the module that defines it
     "tabular_model": "tabq.planning",
     "time_bucket_greedy_return": "tabq.planning",
     "value_iteration": "tabq.planning",
+    "exact_greedy_values": "tabq.planning",
+    "LakeScores": "tabq.lakes",
+    "random_lake_scores": "tabq.lakes",
     # evaluation and the periodic tests
     "EVALUATION_SEED": "tabq.evaluation",
     "TEST_SEED": "tabq.evaluation",

@@ -18,12 +18,13 @@ import dataclasses
 
 import numpy as np
 
-from tabq.checks import check_int, check_seeds
+from tabq.checks import check_instance, check_int, check_seeds
 from tabq.config import Preset, QLearningConfig
-from tabq.engine import RunsResult, held_out_returns
+from tabq.engine import held_out_returns
 from tabq.envs import EnvConfig
 from tabq.evaluation import ExactTest, bootstrap_ci
 from tabq.presets import train_preset_runs
+from tabq.results import RunsResult
 
 __all__ = ["Ablation", "Estimate", "mean_interval", "paired_difference"]
 
@@ -112,9 +113,7 @@ class Ablation:
     """
 
     def __init__(self, preset: Preset, seeds, n_episodes: int | None = None):
-        if not isinstance(preset, Preset):
-            raise TypeError(f"preset must be a tabq.Preset, got {type(preset).__name__}")
-        self.preset = preset
+        self.preset = check_instance("preset", preset, Preset, 'tabq.get_preset("...") gives one')
         self.seeds = check_seeds(seeds)
         self.n_episodes = None if n_episodes is None else check_int("n_episodes", n_episodes, 1)
         self._runs: list[tuple[Preset, RunsResult]] = []  # each configuration, trained once

@@ -36,10 +36,13 @@ WRONG_VALUES = {
 NOT_SWEPT = {
     "TrainResult": "a result tabq builds and returns",
     "RunsResult": "a result tabq builds and returns",
+    "LakeScores": "a result tabq builds and returns",
     "td_target": "every step's arithmetic; QLearningConfig checks its inputs once",
     "td_update": "every step's arithmetic; QLearningConfig checks its inputs once",
     "expected_sarsa_value": "every step's arithmetic; QLearningConfig checks its inputs once",
     "double_q_value": "every step's arithmetic; QLearningConfig checks its inputs once",
+    "engine.train_model_runs": "the loop on plain data: train_runs and train_preset_runs "
+    "check its arguments, once",
     "Estimate": "a result tabq builds and returns",
 }
 
@@ -65,7 +68,6 @@ def valid_calls(tmp_path):
         ),
         "CheckpointTest": (tabq.CheckpointTest, dict(kind="exact", length=10)),
         "agent_generator": (tabq.agent_generator, dict(seed=0)),
-        "env_generators": (tabq.env_generators, dict(seed=0, n_envs=2)),
         "Preset": (
             tabq.Preset,
             dict(
@@ -149,6 +151,14 @@ def valid_calls(tmp_path):
             dict(best_q_table=q_table.copy(), best_score=0.0, q_table=q_table, score=1.0),
         ),
         "get_preset": (tabq.get_preset, dict(name="frozenlake")),
+        "random_lake": (tabq.random_lake, dict(size=4, map_seed=0, max_episode_steps=20)),
+        "random_lake_scores": (
+            tabq.random_lake_scores,
+            dict(
+                sizes=[4], maps_per_size=1, learning=tabq.QLearningConfig(n_steps=10), seeds=[0],
+                max_episode_steps=20,
+            ),
+        ),
         "held_out_returns": (
             tabq.held_out_returns,
             dict(env_config=preset.env, q_tables=q_table, n_episodes=2, seed=0),
@@ -186,6 +196,7 @@ def valid_calls(tmp_path):
             dict(env_config=preset.env, n_steps=10, seeds=[0]),
         ),
         "engine.env_model": (engine.env_model, dict(env_config=preset.env)),
+        "engine.PreparedEnv": (engine.PreparedEnv, dict(env_config=preset.env)),
         "engine.steps_env": (engine.steps_env, dict(env_config=preset.env)),
         "Ablation": (tabq.Ablation, dict(preset=preset, seeds=[0, 1], n_episodes=None)),
         "mean_interval": (tabq.mean_interval, dict(values=np.arange(4.0), confidence=0.9)),
@@ -230,6 +241,18 @@ def valid_calls(tmp_path):
             dict(torques=[-1.0, 1.0], ax=None, label="l", y=0.0),
         ),
         "plots.rolling_mean": (plots.rolling_mean, dict(values=np.zeros(10), window=3)),
+        "plots.plot_bands": (
+            plots.plot_bands,
+            dict(x=[1, 2], curves={"a": np.zeros((3, 2))}, ax=None, confidence=0.9),
+        ),
+        "plots.slice_means": (
+            plots.slice_means,
+            dict(end_steps=[3, 8], values=[1.0, 2.0], n_steps=10, n_slices=2),
+        ),
+        "exact_greedy_values": (
+            tabq.exact_greedy_values,
+            dict(model=model, q_table=q_table, gamma=0.9),
+        ),
         "record_gif": (
             tabq.record_gif,
             dict(
