@@ -129,11 +129,9 @@ def check_greedy_share(prediction, epsilon: float = 0.3, n_actions: int = 4) -> 
     with its measurement on 100,000 of the loop's draws (a row with one clear maximum)."""
     draws = np.random.default_rng(2).random((100_000, n_actions + 2))
     row = np.arange(n_actions, dtype=float)[::-1].copy()  # action 0 is the greedy one
-    picked = np.where(
-        draws[:, 0] < epsilon,
-        (draws[:, 1] * n_actions).astype(int),
-        [int(greedy_action(row, keys)) for keys in draws[:, 2:]],
-    )
+    tied = row == row.max()  # greedy_action's rule: the largest key among the tied maximizers
+    greedy = np.argmax(np.where(tied, draws[:, 2:], -np.inf), axis=1)
+    picked = np.where(draws[:, 0] < epsilon, (draws[:, 1] * n_actions).astype(int), greedy)
     measured = float(np.mean(picked == 0))
     error = math.sqrt(measured * (1 - measured) / len(draws))
     value = _number(prediction)
